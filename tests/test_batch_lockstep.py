@@ -19,14 +19,17 @@ def rel(a, b):
     return float(np.abs(np.asarray(a) - np.asarray(b)).max() / np.abs(np.asarray(b)).max())
 
 
-def prepared(model, speeds, start, road=ISO_B, dt=2e-3):
+def prepared(model, speeds, start, road=ISO_B, dt=2e-3, every=1):
     return [
         prepare(
             make_case(
                 vehicles=[{"model": model, "speed": v, "start": start}],
                 road=road,
                 solver={"dt": dt},
-                output={"sensors": [{"name": "mid", "x": 12.5}, {"name": "q", "x": 6.25}]},
+                output={
+                    "sensors": [{"name": "mid", "x": 12.5}, {"name": "q", "x": 6.25}],
+                    "every": every,
+                },
             ),
             seed=k,
         )
@@ -138,29 +141,37 @@ def test_systems_that_differ_in_their_blocks_are_refused():
         march_lockstep([a.system, b.system])
 
 
-def test_sensor_reducer_gives_the_summary_of_reduce_results():
-    from vbi.batch.reduce import SensorReducer
+@pytest.mark.parametrize(("histories", "every"), [(False, 1), (True, 1), (True, 3)])
+def test_chunked_reducer_equals_the_reduction_of_whole_marches(histories, every):
+    """One reducer: fed chunk by chunk during a lockstep march it gives what a solo
+    reduction of the kept histories gives (a solo run is a group of one)."""
+    from vbi.quantities import COLUMNS
+    from vbi.reduce import MarchRecord, Reducer
 
-    preps = prepared("5-axle-articulated", [12.0, 21.0, 33.0], -13.0)
+    preps = prepared("5-axle-articulated", [12.0, 21.0, 33.0], -13.0, every=every)
     full = reduced(preps, march_lockstep([p.system for p in preps]))
-    reducer = SensorReducer(preps)
+    reducer = Reducer(preps, histories=histories)
     march_lockstep([p.system for p in preps], on_chunk=reducer, chunk=40)
     for b, r in enumerate(full):
-        light = reducer.results(b, 0.0, {"lockstep": 3})
-        # the same march, the same operators as dense matrices: equal to round-off
-        for name in ("mid", "q"):
-            for q in ("deflection", "deflection_static", "moment", "moment_static", "rotation"):
-                assert rel(getattr(light.sensor(name), q), getattr(r.sensor(name), q)) < 1e-12
-            assert rel(light.sensor(name).acceleration, r.sensor(name).acceleration) < 1e-9
+        light = reducer.results(b, MarchRecord("lagrange", 2, info={"lockstep": 3}), 0.0)
+        for name in ("mid", "q"):  # the same march and operators: equal to the last bit
+            for key, *_ in COLUMNS:
+                np.testing.assert_array_equal(
+                    getattr(light.sensor(name), key), getattr(r.sensor(name), key)
+                )
         np.testing.assert_array_equal(light.contact_force, r.contact_force)
+        if histories:
+            assert len(light.t_out) == len(r.t[::every])
+            np.testing.assert_array_equal(light.bridge_dofs, r.bridge_dofs)
+            np.testing.assert_array_equal(light.node_deflection, r.node_deflection)
+            for a, v in zip(light.vehicle_dofs, r.vehicle_dofs, strict=True):
+                np.testing.assert_array_equal(a, v)
+        else:
+            assert light.bridge_dofs.shape == (0, r.bridge_dofs.shape[1])
         a, s = light.summary(), r.summary()
         assert a["wheels"] == s["wheels"] and a["lift_off"] == s["lift_off"]
         assert a["warnings"] == s["warnings"] and a["seeds"] == s["seeds"]
-        for name in ("mid", "q"):
-            for key in ("deflection", "moment"):
-                assert a["sensors"][name][key]["daf"] == pytest.approx(
-                    s["sensors"][name][key]["daf"], rel=1e-12
-                )
+        assert a["sensors"] == s["sensors"]
 
 
 def test_case_builder_validates_like_case_from_document():

@@ -75,6 +75,10 @@ def assert_value(x, y, rtol, where):
         assert type(x) is type(y), where
         for f in dataclasses.fields(x):
             assert_value(getattr(x, f.name), getattr(y, f.name), rtol, f"{where}.{f.name}")
+    elif isinstance(x, dict):
+        assert isinstance(y, dict) and list(x) == list(y), where
+        for k in x:
+            assert_value(x[k], y[k], rtol, f"{where}[{k!r}]")
     elif isinstance(x, tuple | list):
         assert isinstance(y, tuple), f"{where}: {type(y)}"
         assert len(x) == len(y), where

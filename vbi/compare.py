@@ -1,9 +1,9 @@
 """Run one case with several coupling methods and measure how far apart they land.
 
 The case is prepared once (bridge, vehicles, road, wheel histories, the coupled system), so
-every method marches exactly the same discrete problem; each march is timed alone and reduced
-by :func:`vbi.simulate.reduce_results`. Against the reference method (default ``lagrange``)
-each method gets
+every method marches exactly the same discrete problem; each runs through
+:func:`vbi.pipeline.run_prepared` (its march timed alone). Against the reference method
+(default ``lagrange``) each method gets
 
 * ``deflection``: max over the sensors whose reference deflection is not identically zero of
   max_t |w(t) − w_ref(t)| / max_t |w_ref(t)| (with the default sensors of a one-span bridge,
@@ -17,7 +17,6 @@ Iterations are reported per step (``{"mean", "max"}``) for per-step iterative me
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from vbi.case import Case
-from vbi.coupling import METHODS, CouplingDidNotConverge, March, march
+from vbi.coupling import METHODS
 from vbi.errors import InputError, Problem, RunError
 from vbi.results import Results
 
@@ -126,12 +125,13 @@ def parse_methods(text: str | Sequence[str] | None, option: str = "--methods") -
     return tuple(dict.fromkeys(names))
 
 
-def iteration_summary(result: March) -> dict | None:
-    """Iterations of a march: per step ``{"mean", "max"}``, ``{"sweeps": n}`` or None."""
-    if result.iterations is not None and len(result.iterations):
-        return {"mean": float(np.mean(result.iterations)), "max": int(np.max(result.iterations))}
-    if "sweeps" in result.stats:
-        return {"sweeps": int(result.stats["sweeps"])}
+def iteration_summary(results: Results) -> dict | None:
+    """Iterations of a run: per step ``{"mean", "max"}``, ``{"sweeps": n}`` or None."""
+    if results.iterations is not None and len(results.iterations):
+        its = results.iterations
+        return {"mean": float(np.mean(its)), "max": int(np.max(its))}
+    if results.sweeps is not None:
+        return {"sweeps": int(results.sweeps)}
     return None
 
 
@@ -161,16 +161,6 @@ def max_rel_diff(results: Results, reference: Results) -> dict[str, float]:
     return {
         "deflection": max(diffs) if diffs else float("nan"),
         "contact_force": _rel(results.contact_force, reference.contact_force),
-    }
-
-
-def _march_options(case: Case) -> dict[str, Any]:
-    s = case.solver
-    return {
-        "tolerance": s.tolerance,
-        "max_iterations": s.max_iterations,
-        "relaxation": s.relaxation,
-        "on_nonconvergence": s.on_nonconvergence,
     }
 
 
@@ -206,7 +196,8 @@ def compare(
     out and named, with the reason, in :attr:`Comparison.skipped`; a method asked for by
     name, or the reference, raises.
     """
-    from vbi.simulate import prepare, reduce_results
+    from vbi.pipeline import method_options, run_prepared
+    from vbi.prepare import prepare
 
     explicit = methods is not None
     names = list(parse_methods(methods))
@@ -215,32 +206,29 @@ def compare(
         names.remove(reference)
     names.insert(0, reference)
     prep = prepare(case)
-    options = _march_options(case)
     runs: dict[str, MethodRun] = {}
     skipped: dict[str, str] = {}
     ref_results = None
     for name in names:
         callback = progress(name) if progress is not None else None
-        start = time.perf_counter()
         try:
-            result = march(prep.system, name, progress=callback, **options)
-        except (ValueError, CouplingDidNotConverge) as exc:
+            results = run_prepared(prep, name, method_options(case.solver, name), progress=callback)
+        except (InputError, RunError) as exc:  # the method's own reason is the cause
+            reason = str(exc.__cause__ or exc)
             if not (explicit or name == reference):
-                skipped[name] = str(exc)
+                skipped[name] = reason
                 continue
-            if isinstance(exc, CouplingDidNotConverge):
-                raise RunError(f"{case.source}: {exc}") from None
-            raise InputError(Problem("--methods", (), f"{name}: {exc}")) from None
-        wall = time.perf_counter() - start
-        results = reduce_results(prep, result, name, wall)
+            if isinstance(exc, RunError):
+                raise
+            raise InputError(Problem("--methods", (), f"{name}: {reason}")) from None
         if name == reference:
             ref_results = results
         runs[name] = MethodRun(
             name,
             results,
-            wall,
-            int(result.factorizations),
-            iteration_summary(result),
+            results.wall_s,
+            int(results.factorizations),
+            iteration_summary(results),
             max_rel_diff(results, ref_results),
         )
     return Comparison(case.name, reference, prep.dt, prep.system.n_steps, runs, skipped)

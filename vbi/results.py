@@ -17,6 +17,8 @@ from typing import Any
 
 import numpy as np
 
+from vbi.quantities import QUANTITIES, static_key
+
 __all__ = ["LiftOff", "Results", "SensorResult", "WheelInfo", "daf", "lift_off_events"]
 
 
@@ -40,42 +42,44 @@ def daf(dynamic: np.ndarray, static: np.ndarray) -> tuple[float, float, float]:
 class SensorResult:
     """Histories at one sensor (time axis of :attr:`Results.t`).
 
+    The histories are those of :data:`vbi.quantities.COLUMNS`, read as attributes:
+    ``deflection``, ``deflection_static`` (m, positive up), ``rotation`` (rad), ``moment``,
+    ``moment_static`` (N m, sagging positive), ``shear`` (N), ``acceleration`` (m/s², up).
+
     Attributes
     ----------
     name : str
     x : float
         Position (m).
-    deflection, deflection_static : ndarray
-        Vertical displacement (m, positive up), dynamic and static.
-    moment, moment_static : ndarray
-        Bending moment (N m, sagging positive).
-    rotation : ndarray
-        Rotation dw/dx (rad).
-    shear : ndarray
-        Shear force (N).
-    acceleration : ndarray
-        Vertical acceleration (m/s²).
+    histories : dict of str to ndarray
+        Every stored history by key.
     """
 
     name: str
     x: float
-    deflection: np.ndarray
-    deflection_static: np.ndarray
-    moment: np.ndarray
-    moment_static: np.ndarray
-    rotation: np.ndarray
-    shear: np.ndarray
-    acceleration: np.ndarray
+    histories: dict[str, np.ndarray]
+
+    def __getattr__(self, key: str) -> np.ndarray:
+        if key.startswith("__") or key == "histories":
+            raise AttributeError(key)
+        try:
+            return self.histories[key]
+        except KeyError:
+            raise AttributeError(
+                f"sensor {self.name!r} has no history {key!r}; it has {sorted(self.histories)}"
+            ) from None
 
     def summary(self) -> dict[str, Any]:
-        d_dyn, d_st, d_daf = daf(self.deflection, self.deflection_static)
-        m_dyn, m_st, m_daf = daf(self.moment, self.moment_static)
-        return {
-            "x_m": self.x,
-            "deflection": {"dynamic_extreme_m": d_dyn, "static_extreme_m": d_st, "daf": d_daf},
-            "moment": {"dynamic_extreme_nm": m_dyn, "static_extreme_nm": m_st, "daf": m_daf},
-            "acceleration": {"max_abs_m_s2": float(np.max(np.abs(self.acceleration)))},
-        }
+        out: dict[str, Any] = {"x_m": self.x}
+        for q in QUANTITIES:
+            if q.summary == "daf":
+                dyn, st, ratio = daf(self.histories[q.key], self.histories[static_key(q.key)])
+                u = q.summary_unit
+                out[q.key] = {f"dynamic_extreme_{u}": dyn, f"static_extreme_{u}": st, "daf": ratio}
+            elif q.summary == "max_abs":
+                peak = float(np.max(np.abs(self.histories[q.key])))
+                out[q.key] = {f"max_abs_{q.summary_unit}": peak}
+        return out
 
 
 @dataclass(frozen=True)
@@ -146,14 +150,18 @@ class Results:
         N, compression positive.
     road_elevation : ndarray (n_t, n_wheels)
         Road height under each wheel (m).
-    node_x : ndarray (n_nodes,)
-        Bridge node positions (m).
-    node_deflection : ndarray (n_out, n_nodes)
-        Nodal deflections at the output times (m; every ``output.every`` steps).
+    mesh_points : ndarray (n_points, 3)
+        The bridge's export mesh: point coordinates (m, z up; a beam's nodes at (x, 0, 0)).
+    mesh_cells : tuple of (str, ndarray)
+        Its cell blocks (meshio cell type, connectivity), e.g. ``(("line", (n - 1, 2)),)``.
+    node_deflection : ndarray (n_out, n_points)
+        Deflection at the mesh points at the output times (m; every ``output.every`` steps).
     t_out : ndarray (n_out,)
         The output times (s).
     bridge_dofs : ndarray (n_out, nb)
         The bridge's free-DOF history at the output times.
+    bridge_dof_names, bridge_dof_units : tuple of str
+        Name and unit of each bridge DOF (the model's ``dof_names``, e.g. ``w[3]``, ``m``).
     vehicle_dof_names : tuple of tuple of str
         Per vehicle.
     vehicle_dofs : tuple of ndarray (n_t, 3, n_i)
@@ -162,6 +170,8 @@ class Results:
     lift_off : tuple of LiftOff
     iterations : ndarray or None
         Coupling iterations per step (iterative methods).
+    sweeps : int or None
+        Whole-history sweeps (``iterative-history``).
     factorizations : int
     wall_s : float
         Wall time of the march (s).
@@ -182,15 +192,19 @@ class Results:
     wheel_on_bridge: np.ndarray
     contact_force: np.ndarray
     road_elevation: np.ndarray
-    node_x: np.ndarray
+    mesh_points: np.ndarray
+    mesh_cells: tuple[tuple[str, np.ndarray], ...]
     node_deflection: np.ndarray
     t_out: np.ndarray
     bridge_dofs: np.ndarray
     vehicle_dof_names: tuple[tuple[str, ...], ...]
     vehicle_dofs: tuple[np.ndarray, ...]
+    bridge_dof_names: tuple[str, ...] = ()
+    bridge_dof_units: tuple[str, ...] = ()
     warnings: tuple[str, ...] = ()
     lift_off: tuple[LiftOff, ...] = ()
     iterations: np.ndarray | None = None
+    sweeps: int | None = None
     factorizations: int = 0
     wall_s: float = 0.0
     seeds: dict = field(default_factory=dict)
@@ -199,6 +213,11 @@ class Results:
     @property
     def steps(self) -> int:
         return len(self.t) - 1
+
+    @property
+    def node_x(self) -> np.ndarray:
+        """x of the export mesh's points (m): a beam's node positions."""
+        return np.asarray(self.mesh_points)[:, 0]
 
     def sensor(self, name: str) -> SensorResult:
         for s in self.sensors:

@@ -1,25 +1,32 @@
 """``simulate(case) -> Results``: prepare, march, reduce. Orchestration only.
 
-:func:`~vbi.prepare.prepare` builds the models and checks the case, a coupling method of
-:data:`vbi.coupling.METHODS` marches it, :func:`~vbi.reduce.reduce_results` turns the histories
-into sensor responses, DAF and wheel data.
+:func:`~vbi.prepare.prepare` builds the models and checks the case;
+:func:`~vbi.pipeline.run_prepared` marches it with a coupling method of
+:data:`vbi.coupling.METHODS` and reduces the histories (:mod:`vbi.reduce`) into sensor
+responses, DAF and wheel data.
 """
 
 from __future__ import annotations
 
 import sys
-import time
 import types
 from collections.abc import Callable
 
 from vbi.case import Case
-from vbi.coupling import CouplingDidNotConverge, march
-from vbi.errors import RunError
+from vbi.pipeline import run_prepared
 from vbi.prepare import Prepared, default_sensors, prepare
 from vbi.reduce import reduce_results
 from vbi.results import Results
 
-__all__ = ["Prepared", "default_sensors", "prepare", "reduce_results", "run_case_file", "simulate"]
+__all__ = [
+    "Prepared",
+    "default_sensors",
+    "prepare",
+    "reduce_results",
+    "run_case_file",
+    "run_prepared",
+    "simulate",
+]
 
 
 def simulate(
@@ -42,24 +49,7 @@ def simulate(
         ``progress(steps_done, n_steps)``.
     """
     prep = prepare(case, seed=seed)
-    method = coupling or case.solver.coupling
-    s = case.solver
-    start = time.perf_counter()
-    try:
-        result = march(
-            prep.system,
-            method,
-            progress=progress,
-            tolerance=s.tolerance,
-            max_iterations=s.max_iterations,
-            relaxation=s.relaxation,
-            on_nonconvergence=s.on_nonconvergence,
-        )
-    except CouplingDidNotConverge as exc:
-        raise RunError(f"{case.source}: {exc}") from None
-    except ValueError as exc:
-        raise case.document.error(("solver", "coupling"), str(exc)) from None
-    return reduce_results(prep, result, method, time.perf_counter() - start)
+    return run_prepared(prep, coupling, progress=progress)
 
 
 def run_case_file(path: str, overrides=(), **kwargs) -> Results:

@@ -313,7 +313,7 @@ def _table_columns(fresh: Sequence[Outcome], history: dict[int, str]) -> dict[st
 
 
 def _write_sensor_history(group: h5py.Group, o: Outcome) -> None:
-    from vbi.io.hdf5 import SENSOR_QUANTITIES
+    from vbi.quantities import COLUMNS as SENSOR_QUANTITIES
 
     h = o.sensors
     name = str(o.index)

@@ -112,7 +112,7 @@ def _case(task: RunTask, builder=None):
 
 
 def _sensor_histories(results) -> dict:
-    from vbi.io.hdf5 import SENSOR_QUANTITIES
+    from vbi.quantities import COLUMNS as SENSOR_QUANTITIES
 
     out: dict[str, Any] = {
         "t": results.t,
@@ -122,7 +122,7 @@ def _sensor_histories(results) -> dict:
         "wheel": [w.label for w in results.wheels],
     }
     for key, *_ in SENSOR_QUANTITIES:
-        out[key] = np.stack([getattr(s, key) for s in results.sensors], axis=1)
+        out[key] = np.stack([s.histories[key] for s in results.sensors], axis=1)
     return out
 
 
@@ -153,14 +153,11 @@ def run_one(task: RunTask, keep: str = "summary") -> Outcome:
 
 
 def _solo(task: RunTask, prep, keep: str, spent: float) -> Outcome:
-    from vbi.coupling import march
-    from vbi.simulate import reduce_results
+    from vbi.pipeline import run_prepared
 
     start = time.perf_counter()
     try:
-        result = march(prep.system, "lagrange")
-        wall = time.perf_counter() - start
-        results = reduce_results(prep, result, "lagrange", wall)
+        results = run_prepared(prep, "lagrange")
     except Exception as exc:
         return Outcome(task.index, _message(exc), wall_s=spent + time.perf_counter() - start)
     return _outcome(task, results, keep, spent + time.perf_counter() - start, 1)
@@ -196,30 +193,27 @@ def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list
 
 
 def _lockstep(group: list, keep: str) -> list[Outcome]:
-    from vbi.batch.reduce import SensorReducer
     from vbi.coupling.lockstep import march_lockstep
-    from vbi.simulate import reduce_results
+    from vbi.reduce import MarchRecord, Reducer
 
     start = time.perf_counter()
-    systems = [prep.system for _, prep, _ in group]
+    preps = [prep for _, prep, _ in group]
     try:
-        if keep == "histories":
-            marches = march_lockstep(systems)
-        else:
-            reducer = SensorReducer([prep for _, prep, _ in group])
-            march_lockstep(systems, on_chunk=reducer)
+        reducer = Reducer(preps, histories=keep == "histories")
+        work = march_lockstep([p.system for p in preps], on_chunk=reducer)
     except Exception:  # find the culprit: every run alone
         return [_solo(task, prep, keep, spent) for task, prep, spent in group]
     share = (time.perf_counter() - start) / len(group)
-    stats = {"bridge_solver": "dense", "lockstep": len(group), "factorizations": 2}
+    record = MarchRecord(
+        "lagrange",
+        int(getattr(work, "factorizations", 2)),  # TEMPORARY until core lands
+        info={"bridge_solver": "dense", "lockstep": len(group)},
+    )
     out = []
-    for b, (task, prep, spent) in enumerate(group):
+    for b, (task, _, spent) in enumerate(group):
         t0 = time.perf_counter()
         try:
-            if keep == "histories":
-                results = reduce_results(prep, marches[b], "lagrange", share)
-            else:
-                results = reducer.results(b, share, stats)
+            results = reducer.results(b, record, share)
         except Exception as exc:
             out.append(Outcome(task.index, _message(exc), wall_s=spent + share))
             continue

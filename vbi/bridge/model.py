@@ -214,6 +214,8 @@ class Bridge:
         if quantity not in QUANTITIES:
             raise ValueError(f"quantity must be one of {sorted(QUANTITIES)}, got {quantity!r}")
         derivative, times_EI, _ = QUANTITIES[quantity]
+        if np.ndim(x) == 2:  # TEMPORARY (branch pipeline): points (n, 2)
+            x = np.asarray(x)[:, 0]
         e, dofs, weights = self._interpolate(x, derivative)
         if times_EI:
             weights = weights * self.element_EI[e][:, None]
@@ -267,6 +269,35 @@ class Bridge:
             u with K u = :meth:`load_vector` (x, forces) (m and rad).
         """
         return self.stiffness_solve(self.load_vector(x, forces))
+
+    # TEMPORARY (branch pipeline): protocol members until the core branch lands
+    quantities = {"deflection": "m", "rotation": "rad", "moment": "N m", "shear": "N"}
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        names = [""] * self.ndof
+        for node, (w, th) in enumerate(np.asarray(self.dof_map, int)):
+            if w >= 0:
+                names[w] = f"w[{node}]"
+            if th >= 0:
+                names[th] = f"theta[{node}]"
+        return tuple(names)
+
+    @property
+    def dof_units(self) -> tuple[str, ...]:
+        return tuple("m" if n.startswith("w") else "rad" for n in self.dof_names)
+
+    def export_mesh(self):
+        from types import SimpleNamespace
+
+        x = np.asarray(self.node_x, float)
+        pts = np.zeros((x.size, 3))
+        pts[:, 0] = x
+        cells = np.column_stack([np.arange(x.size - 1), np.arange(1, x.size)]).astype(np.int64)
+        w = self.dof_map[:, 0]
+        rows = np.flatnonzero(w >= 0)
+        D = sp.csr_matrix((np.ones(rows.size), (rows, w[rows])), shape=(x.size, self.ndof))
+        return SimpleNamespace(points=pts, cells=(("line", cells),), deflection=D)
 
     def modes(self, n: int = 6) -> Modes:
         """The ``n`` lowest natural modes (Hz, mass-normalised shapes ndof × n)."""

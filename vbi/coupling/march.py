@@ -39,6 +39,8 @@ class March:
     factorizations: int
     iterations: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
+    warnings: tuple = ()  # TEMPORARY (branch pipeline) until core lands
+    sweeps: int | None = None  # TEMPORARY
 
     @property
     def q(self) -> np.ndarray:

@@ -1,6 +1,7 @@
 """Exports of a crossing for other tools: XDMF and VTU time series (ParaView), CSV tables.
 
-The bridge is a line mesh: node i at (x_i, 0, 0) m, line cells (i, i+1); z is up. Point data
+The bridge is its model's export mesh (``Results.mesh_points``, ``mesh_cells``; a beam: node i
+at (x_i, 0, 0) m, line cells (i, i+1)); z is up. Point data
 at every output time: ``deflection`` (m, positive up) and ``displacement`` = (0, 0, w) (m,
 for ParaView's *Warp By Vector*).
 
@@ -41,12 +42,11 @@ from vbi.results import Results
 __all__ = ["bridge_mesh", "point_data", "write_csv", "write_vtu", "write_xdmf"]
 
 
-def bridge_mesh(results: Results) -> tuple[np.ndarray, np.ndarray]:
-    """(points (n, 3) in m, line cells (n - 1, 2)) of the bridge's nodes."""
-    x = np.asarray(results.node_x, float)
-    points = np.zeros((x.size, 3))
-    points[:, 0] = x
-    cells = np.column_stack([np.arange(x.size - 1), np.arange(1, x.size)]).astype(np.int64)
+def bridge_mesh(results: Results) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
+    """(points (n, 3) in m, meshio cell blocks) of the bridge's export mesh (a beam: its
+    nodes and ``line`` cells (i, i + 1))."""
+    points = np.asarray(results.mesh_points, float)
+    cells = [(kind, np.asarray(conn, dtype=np.int64)) for kind, conn in results.mesh_cells]
     return points, cells
 
 
@@ -130,7 +130,7 @@ def write_xdmf(results: Results, path: str | os.PathLike) -> tuple[Path, Path]:
     points, cells = bridge_mesh(results)
     with atomic_path(path) as xml_tmp, atomic_path(data) as h5_tmp:  # data renamed first
         with writer(xml_tmp, h5_tmp, data.name) as w:
-            w.write_points_cells(points, [("line", cells)])
+            w.write_points_cells(points, cells)
             for k, t in enumerate(results.t_out):
                 w.write_data(float(t), point_data=point_data(results, k))
     return path, data
@@ -163,7 +163,7 @@ def write_vtu(results: Results, path: str | os.PathLike) -> tuple[Path, list[Pat
         names = []
         for k in range(len(results.t_out)):
             name = f"step-{k:06d}.vtu"
-            mesh = meshio.Mesh(points, [("line", cells)], point_data=point_data(results, k))
+            mesh = meshio.Mesh(points, cells, point_data=point_data(results, k))
             meshio.write(tmp / name, mesh, file_format="vtu")
             names.append(name)
         _replace_folder(tmp, folder)
@@ -213,7 +213,7 @@ def sensor_table(results: Results) -> str:
     for s in results.sensors:
         for key, units, _, _ in SENSOR_QUANTITIES:
             header.append(f"{s.name} {key.replace('_', ' ')} [{units}]")
-            columns.append(getattr(s, key))
+            columns.append(s.histories[key])
     return _table(header, columns)
 
 

@@ -28,8 +28,8 @@ from vbi.io.layout import (
     FORMAT_VERSION,
     KIND,
     SENSOR_QUANTITIES,
-    bridge_dof_names,
     dof_unit,
+    node_dof_map,
 )
 from vbi.io.reader import file_kind, load_embedded_case, load_results
 from vbi.results import Results
@@ -45,23 +45,6 @@ __all__ = [
     "load_results",
     "write_results",
 ]
-
-
-def _dof_map_of(results: Results, case: Any) -> np.ndarray | None:
-    """The bridge's (n_nodes, 2) free-DOF map, from the case's mesh or the loaded info."""
-    known = results.info.get("bridge_dof_map")
-    if case is not None:
-        from vbi.bridge.mesh import build_mesh
-        from vbi.bridge.supports import free_dof_map
-
-        mesh = build_mesh(case.bridge, [s.x for s in results.sensors])
-        if np.array_equal(mesh.node_x, results.node_x):
-            known = free_dof_map(mesh.n_nodes, mesh.support_nodes, case.bridge.supports)
-    if known is None:
-        return None
-    known = np.asarray(known, dtype=np.int64)
-    ok = known.shape == (results.node_x.size, 2) and known.max() + 1 == results.bridge_dofs.shape[1]
-    return known if ok else None
 
 
 # --------------------------------------------------------------------------- writing
@@ -87,9 +70,9 @@ def write_results(
         precision (halves the largest datasets; relative rounding 6e-8). Everything else is
         float64.
     case : vbi.case.Case, optional
-        The case that produced the results: its directory (so that the embedded case can be
-        re-run with its relative references) and its mesh (to name the bridge DOFs). Without
-        it these come from ``results.info`` when the results were loaded from a file.
+        The case that produced the results: its directory, so that the embedded case can be
+        re-run with its relative references. Without it the directory comes from
+        ``results.info`` when the results were loaded from a file.
 
     Returns
     -------
@@ -101,7 +84,7 @@ def write_results(
     with atomic_path(path) as tmp, h5py.File(tmp, "w", track_order=True) as f:
         _write_root(f, results, case)
         time, time_out = _write_time(f, results)
-        _write_bridge(f, results, time_out, float32, _dof_map_of(results, case))
+        _write_bridge(f, results, time_out, float32)
         _write_sensors(f, results, time)
         _write_wheels(f, results, time)
         _write_vehicles(f, results, time)
@@ -142,7 +125,7 @@ def _write_time(f: h5py.File, r: Results) -> tuple[h5py.Dataset, h5py.Dataset]:
     return time, out
 
 
-def _write_bridge(f, r: Results, time_out, float32: bool, dof_map) -> None:
+def _write_bridge(f, r: Results, time_out, float32: bool) -> None:
     g = f.create_group("bridge")
     node_x = dataset(g, "node_x", r.node_x, "m", description="node positions")
     node_x.make_scale("node_x")
@@ -158,11 +141,16 @@ def _write_bridge(f, r: Results, time_out, float32: bool, dof_map) -> None:
         dtype=store,
     )
     dof = None
-    if dof_map is not None:
-        names, units = bridge_dof_names(dof_map, r.bridge_dofs.shape[1])
+    names = list(r.bridge_dof_names)
+    if names and len(names) == r.bridge_dofs.shape[1]:
         dof = string_dataset(g, "dof", names, scale="dof", description="free DOFs")
+        units = list(r.bridge_dof_units) or [dof_unit(n) for n in names]
         string_dataset(g, "dof_units", units, description="unit of each DOF")
-        dataset(g, "dof_map", dof_map, "1", description="free DOF of (w, theta) per node; -1 fixed")
+        dof_map = node_dof_map(names, r.node_x.size)
+        if dof_map is not None:
+            dataset(
+                g, "dof_map", dof_map, "1", description="free DOF of (w, theta) per node; -1 fixed"
+            )
     dataset(
         g,
         "dofs",
@@ -182,7 +170,7 @@ def _write_sensors(f, r: Results, time) -> None:
     dataset(g, "x", [s.x for s in r.sensors], "m", dims=(name,), description="sensor positions")
     n_t = r.t.size
     for key, units, positive, text in SENSOR_QUANTITIES:
-        values = np.stack([getattr(s, key) for s in r.sensors], axis=1) if r.sensors else []
+        values = np.stack([s.histories[key] for s in r.sensors], axis=1) if r.sensors else []
         values = np.asarray(values, float).reshape(n_t, len(r.sensors))
         dataset(g, key, values, units, dims=(time, name), description=text, positive=positive)
 

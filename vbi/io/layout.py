@@ -6,7 +6,14 @@ itself is documented in ``docs/results-format.md``.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Sequence
+
 import numpy as np
+
+from vbi.quantities import COLUMNS
+
+_NODE_DOF = re.compile(r"(w|theta)\[(\d+)\]")
 
 __all__ = [
     "FILE_KEYS",
@@ -14,8 +21,8 @@ __all__ = [
     "FORMAT_VERSION",
     "KIND",
     "SENSOR_QUANTITIES",
-    "bridge_dof_names",
     "dof_unit",
+    "node_dof_map",
 ]
 
 FORMAT = "vbi.results"
@@ -23,8 +30,8 @@ FORMAT_VERSION = 1
 KIND = "crossing"
 
 #: Keys that :func:`load_results` adds to ``Results.info`` from the file's metadata; the
-#: writer takes ``case_dir``, ``case_source`` and ``bridge_dof_map`` from them when it
-#: re-writes loaded results, and never copies them into the stored ``info``.
+#: writer takes ``case_dir`` and ``case_source`` from them when it re-writes loaded results,
+#: and never copies them into the stored ``info``.
 FILE_KEYS = (
     "file",
     "format_version",
@@ -35,16 +42,9 @@ FILE_KEYS = (
     "bridge_dof_map",
 )
 
-#: Sensor quantities: (attribute of SensorResult, units, sign convention, description).
-SENSOR_QUANTITIES = (
-    ("deflection", "m", "up", "vertical displacement, dynamic (static part included)"),
-    ("deflection_static", "m", "up", "quasi-static deflection under the static wheel loads"),
-    ("rotation", "rad", "counterclockwise", "rotation dw/dx"),
-    ("moment", "N m", "sagging", "bending moment, dynamic (static part included)"),
-    ("moment_static", "N m", "sagging", "quasi-static moment under the static wheel loads"),
-    ("shear", "N", None, "shear force"),
-    ("acceleration", "m/s^2", "up", "vertical acceleration"),
-)
+#: Stored sensor histories (key, units, sign convention, description): the table of
+#: :mod:`vbi.quantities`, in file order.
+SENSOR_QUANTITIES = COLUMNS
 
 
 def dof_unit(name: str) -> str:
@@ -52,12 +52,14 @@ def dof_unit(name: str) -> str:
     return "rad" if name.split("_")[0].lower() in ("theta", "beta", "phi") else "m"
 
 
-def bridge_dof_names(dof_map: np.ndarray, nb: int) -> tuple[list[str], list[str]]:
-    """Names ``w[i]``/``theta[i]`` (i = node index) and units of the free bridge DOFs."""
-    names, units = [""] * nb, [""] * nb
-    for node, (w, theta) in enumerate(np.asarray(dof_map, int)):
-        if w >= 0:
-            names[w], units[w] = f"w[{node}]", "m"
-        if theta >= 0:
-            names[theta], units[theta] = f"theta[{node}]", "rad"
-    return names, units
+def node_dof_map(names: Sequence[str], n_nodes: int) -> np.ndarray | None:
+    """The (n_nodes, 2) map of free DOF indices of (w, θ) at each node (−1: restrained) of
+    DOFs named ``w[i]``/``theta[i]`` (i = node index), as a beam names them; None if the names
+    are not all of that form."""
+    out = np.full((n_nodes, 2), -1, dtype=np.int64)
+    for dof, name in enumerate(names):
+        match = _NODE_DOF.fullmatch(name)
+        if match is None or int(match[2]) >= n_nodes:
+            return None
+        out[int(match[2]), 0 if match[1] == "w" else 1] = dof
+    return out if len(names) else None

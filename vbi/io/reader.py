@@ -82,7 +82,7 @@ def _read(f: h5py.File, path: Path) -> Results:
     a = f.attrs
     s, w, b = f["sensors"], f["wheels"], f["bridge"]
     sensors = tuple(
-        SensorResult(name, float(s["x"][j]), **{q[0]: s[q[0]][:, j] for q in SENSOR_QUANTITIES})
+        SensorResult(name, float(s["x"][j]), {q.key: s[q.key][:, j] for q in SENSOR_QUANTITIES})
         for j, name in enumerate(read_strings(s["sensor"]))
     )
     wheels = tuple(
@@ -119,6 +119,10 @@ def _read(f: h5py.File, path: Path) -> Results:
     )
     if "dof_map" in b:
         info["bridge_dof_map"] = b["dof_map"][()]
+    node_x = b["node_x"][()]
+    points = np.zeros((node_x.size, 3))
+    points[:, 0] = node_x
+    cells = np.column_stack([np.arange(node_x.size - 1), np.arange(1, node_x.size)])
     return Results(
         case_name=_text(a["case_name"]),
         case_text=read_strings(f["case"]),
@@ -131,15 +135,19 @@ def _read(f: h5py.File, path: Path) -> Results:
         wheel_on_bridge=w["on_bridge"][()].astype(bool),
         contact_force=w["contact_force"][()],
         road_elevation=w["road_elevation"][()],
-        node_x=b["node_x"][()],
+        mesh_points=points,
+        mesh_cells=(("line", cells.astype(np.int64)),),
         node_deflection=b["deflection"][()],
         t_out=f["output_time"][()],
         bridge_dofs=b["dofs"][()],
         vehicle_dof_names=tuple(read_strings(v["dof"]) for v in vehicles),
         vehicle_dofs=histories,
+        bridge_dof_names=tuple(read_strings(b["dof"])) if "dof" in b else (),
+        bridge_dof_units=tuple(read_strings(b["dof_units"])) if "dof_units" in b else (),
         warnings=read_strings(f["warnings"]),
         lift_off=events,
         iterations=f["iterations"][()] if "iterations" in f else None,
+        sweeps=info.get("march_sweeps"),
         factorizations=int(a["factorizations"]),
         wall_s=float(a["wall_s"]),
         seeds=from_json(_text(a["seeds"])),

@@ -1,0 +1,81 @@
+"""One run sequence: a prepared case, marched by a coupling method, reduced to results.
+
+``simulate``, ``vbi compare`` and the batch worker all run a prepared case through
+:func:`run_prepared`: the options each method declares are taken from the case's ``solver``
+section (a method receives only its own), the march runs with BLAS at one thread, and its
+failures are told apart:
+
+- a method that cannot run the case (:class:`~vbi.coupling.errors.MethodNotApplicable`) is an
+  input error at the key path it names (``solver.coupling``), with the case file and line;
+- a march that failed numerically (:class:`~vbi.coupling.errors.MarchFailed`, among them a
+  coupling iteration that did not converge, or a singular matrix) is a failed run
+  (:class:`~vbi.errors.RunError`, exit 1), never blamed on the file.
+
+Either error has the method's own exception as its ``__cause__`` (``vbi compare`` reports
+that reason for a method it leaves out).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from vbi.coupling import METHODS, march
+from vbi.coupling.errors import MarchFailed, MethodNotApplicable
+from vbi.errors import RunError
+from vbi.reduce import reduce_results
+from vbi.results import Results
+
+__all__ = ["method_options", "run_prepared"]
+
+
+def method_options(solver, method: str) -> dict[str, Any]:
+    """The options of ``method`` (a key of :data:`vbi.coupling.METHODS`) set by a case's
+    ``solver`` section: those the method declares, with the section's values."""
+    declared = getattr(METHODS[method], "options", {}) or {}
+    return {name: getattr(solver, name) for name in declared if hasattr(solver, name)}
+
+
+def run_prepared(
+    prep,
+    method: str | None = None,
+    options: Mapping[str, Any] | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> Results:
+    """March a prepared case with a coupling method and reduce it.
+
+    Parameters
+    ----------
+    prep : vbi.prepare.Prepared
+    method : str, optional
+        Coupling method (default the case's ``solver.coupling``).
+    options : mapping, optional
+        Method options; default those of the case's ``solver`` section.
+    progress : callable, optional
+        ``progress(steps_done, n_steps)``.
+
+    Raises
+    ------
+    InputError
+        The method cannot run this case (at the key path it names).
+    RunError
+        The march failed numerically.
+    """
+    case = prep.case
+    method = method or case.solver.coupling
+    if options is None:
+        options = method_options(case.solver, method)
+    start = time.perf_counter()
+    try:
+        result = march(prep.system, method, progress=progress, **options)
+    except MethodNotApplicable as exc:
+        raise case.document.error(exc.key_path, str(exc)) from exc
+    except MarchFailed as exc:
+        raise RunError(f"{case.source}: {exc}") from exc
+    except np.linalg.LinAlgError as exc:
+        raise RunError(f"{case.source}: coupling {method!r} failed numerically: {exc}") from exc
+    return reduce_results(prep, result, method, time.perf_counter() - start)

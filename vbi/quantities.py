@@ -1,0 +1,122 @@
+"""Output quantities at sensors: one table for the reducer, Results, HDF5, export and studies.
+
+Each :class:`SensorQuantity` says which field of the bridge model it reads (the name of a
+quantity of :meth:`Bridge.operator <vbi.bridge.protocol.Bridge.operator>`), from which time
+derivative of the state (0: displacements, 2: accelerations), in which unit and sign
+convention, whether it has a static reference (and so a DAF), and what the summary of
+``vbi run --json`` reports of it. :data:`COLUMNS` is the flat list of stored histories
+(each quantity, then its static reference right after it): the order of the HDF5 datasets.
+
+A new output quantity is one row here (and, if it reads a new field, that field in the bridge
+models that offer it); the reducer, :class:`~vbi.results.SensorResult`, the results file, the
+exports and the study store follow from the table.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+__all__ = ["COLUMNS", "QUANTITIES", "Column", "SensorQuantity", "columns", "static_key"]
+
+
+class SensorQuantity(NamedTuple):
+    """One response recorded at every sensor.
+
+    Attributes
+    ----------
+    key : str
+        Name of the history (``SensorResult`` attribute, HDF5 dataset).
+    field : str
+        The bridge field it reads (a quantity of ``Bridge.operator``).
+    time_derivative : int
+        0: the field of the displacements; 2: of the accelerations.
+    units : str
+    positive : str or None
+        Sign convention ("up", "sagging", ...).
+    description : str
+    static : str or None
+        Description of its quasi-static reference (stored as ``<key>_static``); None if the
+        quantity has none.
+    summary : str or None
+        What the run summary reports: ``"daf"`` (dynamic and static extremes and their ratio)
+        or ``"max_abs"`` (largest magnitude); None for nothing.
+    summary_unit : str
+        Unit suffix of the summary keys (``dynamic_extreme_m``, ``max_abs_m_s2``).
+    """
+
+    key: str
+    field: str
+    time_derivative: int
+    units: str
+    positive: str | None
+    description: str
+    static: str | None = None
+    summary: str | None = None
+    summary_unit: str = ""
+
+
+#: Every sensor quantity, in the order they are stored.
+QUANTITIES: tuple[SensorQuantity, ...] = (
+    SensorQuantity(
+        "deflection",
+        "deflection",
+        0,
+        "m",
+        "up",
+        "vertical displacement, dynamic (static part included)",
+        static="quasi-static deflection under the static wheel loads",
+        summary="daf",
+        summary_unit="m",
+    ),
+    SensorQuantity("rotation", "rotation", 0, "rad", "counterclockwise", "rotation dw/dx"),
+    SensorQuantity(
+        "moment",
+        "moment",
+        0,
+        "N m",
+        "sagging",
+        "bending moment, dynamic (static part included)",
+        static="quasi-static moment under the static wheel loads",
+        summary="daf",
+        summary_unit="nm",
+    ),
+    SensorQuantity("shear", "shear", 0, "N", None, "shear force"),
+    SensorQuantity(
+        "acceleration",
+        "deflection",
+        2,
+        "m/s^2",
+        "up",
+        "vertical acceleration",
+        summary="max_abs",
+        summary_unit="m_s2",
+    ),
+)
+
+
+class Column(NamedTuple):
+    """A stored sensor history: (key, units, sign convention, description)."""
+
+    key: str
+    units: str
+    positive: str | None
+    description: str
+
+
+def static_key(key: str) -> str:
+    """Name of the static reference history of quantity ``key``."""
+    return f"{key}_static"
+
+
+def columns(quantities: tuple[SensorQuantity, ...] = QUANTITIES) -> tuple[Column, ...]:
+    """The stored histories of ``quantities``: each one, then its static reference."""
+    out = []
+    for q in quantities:
+        out.append(Column(q.key, q.units, q.positive, q.description))
+        if q.static is not None:
+            out.append(Column(static_key(q.key), q.units, q.positive, q.static))
+    return tuple(out)
+
+
+#: Every stored sensor history, in file order.
+COLUMNS: tuple[Column, ...] = columns()
