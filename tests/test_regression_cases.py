@@ -1,0 +1,53 @@
+"""Frozen regression baselines: every example case in cases/ gives the numbers it gave.
+
+``baselines/cases.json`` holds the summaries (DAF and extremes at every sensor, contact-force
+extremes of every wheel) that each case of ``cases/`` produced when the baselines were frozen
+(December 2026, before the contracts of issue 11 were redrawn; the refactor reproduced them to
+the last bit). A change of the numerics that moves any of them beyond round-off fails here and
+must be explained (and the baselines re-frozen) in the same commit.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+import vbi
+
+ROOT = Path(__file__).resolve().parent.parent
+BASELINES = json.loads((Path(__file__).parent / "baselines" / "cases.json").read_text())
+#: Relative tolerance: round-off of BLAS builds, nothing more.
+RTOL = 1e-9
+
+
+def close(a, b, where: str) -> None:
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            close(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            close(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not math.isnan(a):
+        assert b == pytest.approx(a, rel=RTOL, abs=1e-300), where
+    elif isinstance(a, float):
+        assert math.isnan(b), where
+    else:
+        assert a == b, where
+
+
+def test_every_example_case_has_a_baseline():
+    assert sorted(BASELINES) == sorted(p.name for p in (ROOT / "cases").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", sorted(BASELINES))
+def test_case_reproduces_its_baseline(name):
+    summary = vbi.simulate(vbi.load_case(str(ROOT / "cases" / name))).summary()
+    summary = json.loads(json.dumps(summary))  # the baseline's types (NaN kept)
+    frozen = BASELINES[name]
+    for key in ("steps", "dt_s", "lift_off", "sensors", "wheels"):
+        close(frozen[key], summary[key], f"{name}: {key}")
