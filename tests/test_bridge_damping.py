@@ -6,14 +6,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vbi.bridge import BridgeSpec, build_bridge
+from vbi.bridge import build_bridge
 from vbi.bridge.damping import modal_damping_ratios, rayleigh_from_ratio
+from vbi.input import BeamSpec
 
 SECTION = {"E": 3.5e10, "I": 1.3901, "mass_per_length": 18358.0}
 
 
 def bridge_with(damping, spans=(25.0,), supports=("pinned", "pinned")):
-    spec = BridgeSpec(
+    spec = BeamSpec(
         spans=spans, supports=supports, elements_per_span=30, section=SECTION, damping=damping
     )
     return build_bridge(spec)
@@ -67,7 +68,7 @@ def test_given_alpha_beta_and_no_damping():
 
 
 def test_a_damping_mode_beyond_the_mesh_is_an_error():
-    spec = BridgeSpec(
+    spec = BeamSpec(
         spans=(25.0,),
         supports=("pinned", "pinned"),
         elements_per_span=1,

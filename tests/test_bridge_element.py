@@ -8,8 +8,9 @@ import time
 import numpy as np
 import pytest
 
-from vbi.bridge import BridgeSpec, build_bridge
+from vbi.bridge import build_bridge
 from vbi.bridge.element import mass_matrices, shape_functions, stiffness_matrices
+from vbi.input import BeamSpec
 
 E, I, MU = 3.5e10, 1.3901, 18358.0
 SECTION = {"E": E, "I": I, "mass_per_length": MU}
@@ -41,7 +42,7 @@ def elastic_beam(**kw):
     spring = {"vertical": 1e9}
     spec = dict(spans=(7.0, 11.0, 5.5), supports=(spring,) * 4, elements_per_span=6)
     spec.update(kw)
-    return build_bridge(BridgeSpec(section=SECTION, **spec), extra_nodes=[3.3, 12.71])
+    return build_bridge(BeamSpec(section=SECTION, **spec), extra_nodes=[3.3, 12.71])
 
 
 def test_shape_functions_interpolate_nodal_values_and_slopes():
@@ -96,7 +97,7 @@ def test_interpolation_reproduces_a_cubic_exactly(derivative):
 
 def test_cubic_field_on_a_cantilever_with_eliminated_dofs():
     bridge = build_bridge(
-        BridgeSpec(spans=(10.0,), supports=("fixed", "free"), elements_per_span=8, section=SECTION)
+        BeamSpec(spans=(10.0,), supports=("fixed", "free"), elements_per_span=8, section=SECTION)
     )
     field = lambda x: cubic(x, [0.0, 0.0, 2e-4, -3e-6])  # noqa: E731 (w(0) = w'(0) = 0)
     u = nodal_state(bridge, field)
@@ -158,7 +159,7 @@ def test_positions_off_the_bridge_are_errors():
 
 def test_matrices_symmetric_banded_and_numbered_in_node_order():
     bridge = build_bridge(
-        BridgeSpec(
+        BeamSpec(
             spans=(20.0, 30.0),
             supports=("pinned", "pinned", "fixed"),
             elements_per_span=10,
@@ -181,9 +182,7 @@ def test_matrices_symmetric_banded_and_numbered_in_node_order():
 
 def test_interpolation_is_vectorised():
     bridge = build_bridge(
-        BridgeSpec(
-            spans=(25.0,), supports=("pinned", "pinned"), element_length=0.05, section=SECTION
-        )
+        BeamSpec(spans=(25.0,), supports=("pinned", "pinned"), element_length=0.05, section=SECTION)
     )
     x = RNG.uniform(0, 25, 200_000)
     start = time.perf_counter()

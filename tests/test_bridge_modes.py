@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from vbi.bridge import BridgeSpec, build_bridge, natural_modes
+from vbi.bridge import build_bridge, natural_modes
 from vbi.bridge.assembly import assemble
 from vbi.bridge.mesh import build_mesh
+from vbi.input import BeamSpec
 
 E, I, MU, L = 3.5e10, 1.3901, 18358.0, 25.0
 SECTION = {"E": E, "I": I, "mass_per_length": MU}
@@ -38,7 +39,7 @@ def exact_hz(lam, span=L, EI=E * I, m=MU):
 
 
 def beam(supports, n, spans=(L,), extra=(), **kw):
-    spec = BridgeSpec(spans=spans, supports=supports, elements_per_span=n, section=SECTION, **kw)
+    spec = BeamSpec(spans=spans, supports=supports, elements_per_span=n, section=SECTION, **kw)
     return build_bridge(spec, extra_nodes=extra)
 
 
@@ -108,7 +109,7 @@ def test_sparse_and_dense_eigensolvers_agree():
 
 
 def test_free_free_beam_has_two_rigid_body_modes():
-    spec = BridgeSpec(
+    spec = BeamSpec(
         spans=(L,), supports=("pinned", "pinned"), elements_per_span=40, section=SECTION
     )
     mesh = build_mesh(spec)
@@ -201,7 +202,7 @@ def test_zero_damage_changes_nothing():
 
 def test_two_equal_segments_equal_the_uniform_bridge():
     segments = [{"from": 0.0, "to": 10.0, **SECTION}, {"from": 10.0, "to": L, **SECTION}]
-    spec = BridgeSpec(
+    spec = BeamSpec(
         spans=(L,), supports=("pinned", "pinned"), elements_per_span=20, section=segments
     )
     a = build_bridge(spec)

@@ -7,11 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vbi.bridge import BridgeSpec, build_bridge, load_bridge
-from vbi.bridge.files import bridge_spec_from
+from vbi.bridge import build_bridge
 from vbi.bridge.mesh import build_mesh
+from vbi.checks import checked_bridge_spec
 from vbi.config import library_names, parse_yaml
 from vbi.errors import InputError
+from vbi.input import BeamSpec, bridge_spec_from, load_bridge
 
 BRIDGES = Path(__file__).resolve().parent.parent / "bridges"
 GOOD = """\
@@ -24,7 +25,7 @@ section: {E: 3.5e10, I: 1.2, mass_per_length: 15000}
 
 def problems(text: str) -> list[str]:
     with pytest.raises(InputError) as info:
-        bridge_spec_from(parse_yaml(text, "bridges/x.yaml"))
+        checked_bridge_spec(parse_yaml(text, "bridges/x.yaml"))
     return [str(p) for p in info.value.problems]
 
 
@@ -183,9 +184,9 @@ def test_spec_round_trips_through_python_and_json():
         damping={"alpha": 0.1},
         damage=[{"from": 1, "to": 2, "stiffness_loss": 0.1}],
     )
-    assert BridgeSpec.model_validate(spec.model_dump()) == spec
-    assert BridgeSpec.model_validate(spec.model_dump(by_alias=True)) == spec
-    assert BridgeSpec.model_validate_json(spec.model_dump_json()) == spec
+    assert BeamSpec.model_validate(spec.model_dump()) == spec
+    assert BeamSpec.model_validate(spec.model_dump(by_alias=True)) == spec
+    assert BeamSpec.model_validate_json(spec.model_dump_json()) == spec
     assert '"vertical":"rigid"' in spec.model_dump_json()
 
 
@@ -220,7 +221,7 @@ def spec_of(**kw):
         section={"E": 1e10, "I": 1.0, "mass_per_length": 1e4},
     )
     base.update(kw)
-    return BridgeSpec(**base)
+    return BeamSpec(**base)
 
 
 def test_mesh_has_nodes_at_supports_boundaries_and_sensors():

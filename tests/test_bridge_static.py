@@ -8,7 +8,8 @@ import pickle
 import numpy as np
 import pytest
 
-from vbi.bridge import BridgeSpec, build_bridge
+from vbi.bridge import build_bridge
+from vbi.input import BeamSpec
 
 E, I, MU = 3.5e10, 1.3901, 18358.0
 EI = E * I
@@ -17,7 +18,7 @@ P = 1.0e5  # N
 
 
 def beam(spans, supports, n, extra=(), section=SECTION):
-    spec = BridgeSpec(spans=spans, supports=supports, elements_per_span=n, section=section)
+    spec = BeamSpec(spans=spans, supports=supports, elements_per_span=n, section=section)
     return build_bridge(spec, extra_nodes=extra)
 
 

@@ -9,7 +9,8 @@ import pytest
 from scipy.integrate import quad
 
 from vbi.config import parse_yaml
-from vbi.road import RoadExtent, build_road, road_spec_from
+from vbi.input import road_spec_from
+from vbi.road import RoadExtent, build_road
 from vbi.road.envelope import MovingAverage
 from vbi.road.profiles import Box, CosineBump, Harmonic, Ramp, Step, Sum, Zero
 

@@ -7,7 +7,8 @@ import pytest
 from scipy.integrate import quad
 
 from vbi.config import parse_yaml
-from vbi.road import RoadExtent, build_road, class_gd0, iri, iri_of_samples, road_spec_from
+from vbi.input import road_spec_from
+from vbi.road import RoadExtent, build_road, class_gd0, iri, iri_of_samples
 from vbi.road.iso8608 import psd
 
 # The golden car (Sayers 1995, TRR 1501), per unit sprung mass, derived here independently of

@@ -10,7 +10,8 @@ from scipy.integrate import quad
 from scipy.signal import welch
 
 from vbi.config import parse_yaml
-from vbi.road import RoadExtent, build_road, class_gd0, road_spec_from
+from vbi.input import road_spec_from
+from vbi.road import RoadExtent, build_road, class_gd0
 from vbi.road.iso8608 import amplitudes, band_power, generate, period_points, psd
 
 

@@ -8,7 +8,9 @@ import pytest
 from vbi.cli import main
 from vbi.config import parse_yaml, read_yaml
 from vbi.errors import InputError
-from vbi.road import RoadExtent, build_road, check_document, read_profile_csv, road_spec_from
+from vbi.input import road_spec_from
+from vbi.input.road import check_document
+from vbi.road import RoadExtent, build_road, read_profile_csv
 
 
 def write(path, text):

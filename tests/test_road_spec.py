@@ -12,15 +12,8 @@ from pydantic import ValidationError
 from vbi.cli import main
 from vbi.config import parse_yaml
 from vbi.errors import InputError
-from vbi.road import (
-    ComponentsRoad,
-    Iso8608Spec,
-    RoadExtent,
-    RoadSpec,
-    TwoTrackRoad,
-    build_road,
-    road_spec_from,
-)
+from vbi.input import ComponentsRoad, Iso8608Spec, RoadSpec, TwoTrackRoad, road_spec_from
+from vbi.road import RoadExtent, build_road
 from vbi.spec import Spec
 
 

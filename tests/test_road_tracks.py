@@ -8,7 +8,8 @@ from scipy.integrate import quad
 from scipy.signal import csd, welch
 
 from vbi.config import parse_yaml
-from vbi.road import RoadExtent, build_road, class_gd0, road_spec_from
+from vbi.input import road_spec_from
+from vbi.road import RoadExtent, build_road, class_gd0
 from vbi.road.iso8608 import psd
 from vbi.road.tracks import isotropic_coherence
 

@@ -9,7 +9,8 @@ import pytest
 import scipy.linalg
 
 from vbi.config import Document
-from vbi.vehicle import build_vehicles, load_vehicle, vehicle_spec_from
+from vbi.input import load_vehicle, vehicle_spec_from
+from vbi.vehicle import build_vehicles
 
 G = 9.81
 

@@ -21,7 +21,8 @@ import numpy as np
 import pytest
 
 from vbi.config import Document
-from vbi.vehicle import build_vehicles, vehicle_spec_from
+from vbi.input import vehicle_spec_from
+from vbi.vehicle import build_vehicles
 
 # Agreement "to round-off": entries are compared relative to the largest entry of the matrix;
 # complex-step and polarisation lose at most a few ulps per operation.

@@ -221,7 +221,7 @@ def test_library_has_the_promised_vehicles():
 
 @pytest.mark.parametrize("name", library_names("vehicle"))
 def test_library_files_validate_and_cite_a_source(name, capsys):
-    from vbi.vehicle import load_vehicle
+    from vbi.input import load_vehicle
 
     assert load_vehicle(name).source
     assert main(["vehicle", name]) == 0
@@ -264,7 +264,7 @@ def test_specs_built_without_context_are_still_checked():
     """Code that validates a spec directly (no file, no context) gets the same 3D checks."""
     from pydantic import ValidationError
 
-    from vbi.vehicle import RigidSpec
+    from vbi.input import RigidSpec
 
     axle = {"x": 0.0, "unsprung_mass": 700.0, "suspension": {"k": 4e5}, "tyre": {"k": 1.75e6}}
     data = {

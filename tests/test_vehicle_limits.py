@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from vbi.config import Document, library_names
-from vbi.vehicle import build_vehicles, load_vehicle, vehicle_spec_from
+from vbi.input import load_vehicle, vehicle_spec_from
+from vbi.vehicle import build_vehicles
 
 G = 9.81
 

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from vbi.config import Document
-from vbi.vehicle import build_vehicles, vehicle_spec_from
+from vbi.input import vehicle_spec_from
+from vbi.vehicle import build_vehicles
 
 # The closed forms and the assembly are two roundings of the same sums: 1e-12 of the largest
 # entry is a few hundred ulps, far below any printed-term error (which is O(1) of an entry).

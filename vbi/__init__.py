@@ -37,7 +37,7 @@ _LAZY = {
     "build_bridge": "vbi.bridge",
     "build_road": "vbi.road",
     "build_vehicles": "vbi.vehicle",
-    "load_case": "vbi.case",
+    "load_case": "vbi.checks",
     "load_results": "vbi.io.hdf5",
     "simulate": "vbi.simulate",
     "write_results": "vbi.io.hdf5",

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from vbi.config import (
     Document,
@@ -43,7 +43,15 @@ from vbi.config import (
     validate,
 )
 from vbi.errors import InputError, Problem
-from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.input import (
+    BridgeSpec,
+    RoadSpec,
+    VehicleSpec,
+    bridge_spec_from,
+    road_spec_from,
+    vehicle_spec_from,
+)
+from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec
 
 __all__ = [
     "Case",
@@ -52,9 +60,11 @@ __all__ = [
     "OutputSpec",
     "SensorSpec",
     "SolverSpec",
+    "bridge_document",
     "case_from_document",
-    "check_document",
     "load_case",
+    "read_case_document",
+    "vehicle_document",
 ]
 
 
@@ -66,7 +76,12 @@ class NewmarkSpec(Spec):
 
 
 class SolverSpec(Spec):
-    """How the crossing is marched in time."""
+    """How the crossing is marched in time.
+
+    ``coupling`` names a method of :data:`vbi.coupling.METHODS` and ``newmark`` a preset of
+    :data:`vbi.integrate.NEWMARK_PRESETS` (or gives gamma and beta); those names are checked
+    above the models, by :func:`vbi.prepare.solver_problems`.
+    """
 
     coupling: str = "lagrange"
     dt: Positive("s") | None = None
@@ -76,33 +91,6 @@ class SolverSpec(Spec):
     relaxation: Positive() = 1.0
     on_nonconvergence: Literal["fail", "warn"] = "fail"
     free_vibration: NonNegative("s") = 0.0
-
-    @field_validator("coupling")
-    @classmethod
-    def _known_coupling(cls, value: str) -> str:
-        from vbi.coupling import METHODS
-
-        if value not in METHODS:
-            raise bad(
-                "unknown coupling '{value}'; expected one of: {known}",
-                value=value,
-                known=", ".join(METHODS),
-            )
-        return value
-
-    @field_validator("newmark")
-    @classmethod
-    def _known_newmark(cls, value):
-        from vbi.integrate import NEWMARK_PRESETS
-
-        if isinstance(value, str) and value not in NEWMARK_PRESETS:
-            raise bad(
-                "unknown Newmark family '{value}'; expected one of: {known}, "
-                "or a mapping with gamma and beta",
-                value=value,
-                known=", ".join(NEWMARK_PRESETS),
-            )
-        return value
 
 
 class SensorSpec(Spec):
@@ -148,7 +136,7 @@ class CaseFileSpec(Spec):
 class CaseVehicle:
     """One vehicle of the event: its model and its motion (m, m/s, m/s²)."""
 
-    spec: Any  # vbi.vehicle.VehicleSpec
+    spec: VehicleSpec
     speed: float
     start: float
     direction: int
@@ -163,9 +151,9 @@ class Case:
     Attributes
     ----------
     name, description : str
-    bridge : vbi.bridge.BridgeSpec
+    bridge : vbi.input.BridgeSpec
     vehicles : tuple of CaseVehicle
-    road : vbi.road.RoadSpec
+    road : vbi.input.RoadSpec
     gravity : float
         m/s².
     solver : SolverSpec
@@ -178,9 +166,9 @@ class Case:
 
     name: str
     description: str
-    bridge: Any
+    bridge: BridgeSpec
     vehicles: tuple[CaseVehicle, ...]
-    road: Any
+    road: RoadSpec
     gravity: float
     solver: SolverSpec
     output: OutputSpec
@@ -229,26 +217,31 @@ def apply_overrides(doc: Document, overrides: Sequence[str]) -> Document:
     return Document(data, doc.source, doc.path, doc.lines, doc.prefix, frozenset(overridden))
 
 
-def _bridge_spec(doc: Document, ref: Any):
-    from vbi.bridge import bridge_spec_from
-
+def bridge_document(doc: Document, ref: Any) -> Document:
+    """The document of a case's bridge: the file ``ref`` names, or the inline mapping."""
     if isinstance(ref, str):
-        return bridge_spec_from(load_document(ref, "bridge", doc, ("bridge",)))
-    return bridge_spec_from(doc.sub("bridge"))
+        return load_document(ref, "bridge", doc, ("bridge",))
+    return doc.sub("bridge")
 
 
-def _vehicle_spec(doc: Document, i: int, ref: Any):
-    from vbi.vehicle import vehicle_spec_from
-
+def vehicle_document(doc: Document, i: int, ref: Any) -> tuple[Document, str]:
+    """(document, source) of the model of vehicle ``i``: a file ``ref`` names, or inline."""
     at = ("vehicles", i, "model")
     if isinstance(ref, str):
-        return vehicle_spec_from(load_document(ref, "vehicle", doc, at)), ref
-    return vehicle_spec_from(doc.sub(*at)), "inline"
+        return load_document(ref, "vehicle", doc, at), ref
+    return doc.sub(*at), "inline"
 
 
-def _road_spec(doc: Document, data: Any):
-    from vbi.road import road_spec_from
+def _bridge_spec(doc: Document, ref: Any) -> BridgeSpec:
+    return bridge_spec_from(bridge_document(doc, ref))
 
+
+def _vehicle_spec(doc: Document, i: int, ref: Any) -> tuple[VehicleSpec, str]:
+    sub, source = vehicle_document(doc, i, ref)
+    return vehicle_spec_from(sub), source
+
+
+def _road_spec(doc: Document, data: Any) -> RoadSpec:
     if data is None:
         return road_spec_from(Document({"profile": "smooth"}, doc.source, doc.path))
     return road_spec_from(doc.sub("road"))
@@ -337,22 +330,21 @@ def case_from_document(
     )
 
 
-def load_case(path: str, overrides: Sequence[str] = ()) -> Case:
-    """Read, override and validate the case file at ``path``."""
+def read_case_document(path: str, overrides: Sequence[str] = ()) -> Document:
+    """The case file at ``path`` as a document, ``KEY=VALUE`` overrides applied."""
     doc = read_yaml(path)
     if not isinstance(doc.data, dict):
         raise doc.error((), "expected a mapping with name, bridge, vehicles, ...")
     if overrides:
         doc = apply_overrides(doc, overrides)
-    return case_from_document(doc)
+    return doc
 
 
-def check_document(doc: Document) -> Case:
-    """``vbi validate`` for case files: the schema, then everything ``vbi run`` checks before
-    it marches (sensors on the bridge, vehicles entering from the approach, the road covering
-    every wheel path, ...)."""
-    from vbi.simulate import prepare
+def load_case(path: str, overrides: Sequence[str] = ()) -> Case:
+    """Read, override and validate the case file at ``path``.
 
-    case = case_from_document(doc)
-    prepare(case)
-    return case
+    The checks of the input layer only; :func:`vbi.checks.load_case` (``vbi.load_case``) adds
+    those that need the models (a bridge that can be meshed, vehicles that stand on a rigid
+    road, a registered coupling method and Newmark family).
+    """
+    return case_from_document(read_case_document(path, overrides))

@@ -1,8 +1,11 @@
 """``prepare(case) -> Prepared``: every model, grid and check a crossing needs before it marches.
 
-All semantic checks of a case live here, each error at its key path: sensors on the bridge,
-vehicles entering from the approach and not stopping on the bridge, the road covering every
-wheel path, the history fitting in memory. Suspicious but legal input becomes a warning.
+Two phases. :func:`plan` makes all semantic checks of a case, each error at its key path: the
+coupling method and Newmark family named, sensors on the bridge, vehicles entering from the
+approach and not stopping on the bridge, the road covering every wheel path, the time step
+and the history fitting in memory; it builds bridge, vehicles and road. :func:`build` then
+computes the contact history and the coupled system. ``vbi validate`` runs the plan only.
+Suspicious but legal input becomes a warning.
 """
 
 from __future__ import annotations
@@ -13,13 +16,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from vbi.case import Case
+from vbi.config import Document
 from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_time
 from vbi.coupling import CoupledSystem, assemble_system
-from vbi.errors import InputError
+from vbi.errors import InputError, Problem
 from vbi.integrate import NEWMARK_PRESETS, NewmarkCoefficients, NewmarkParameters
 from vbi.timestep import choose_dt, coarse_dt_warnings
 
-__all__ = ["MAX_HISTORY_BYTES", "Prepared", "default_sensors", "prepare"]
+__all__ = [
+    "MAX_HISTORY_BYTES",
+    "Plan",
+    "Prepared",
+    "build",
+    "default_sensors",
+    "plan",
+    "prepare",
+    "solver_problems",
+]
 
 #: Above this speed (m/s, 162 km/h) a road vehicle is suspicious.
 SUSPICIOUS_SPEED = 45.0
@@ -27,6 +40,45 @@ SUSPICIOUS_SPEED = 45.0
 SUSPICIOUS_ACCELERATION = 5.0
 #: History memory (bytes) above which a run is refused with advice.
 MAX_HISTORY_BYTES = 4 * 2**30
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A checked case with its models and time grid, before any history is computed.
+
+    Attributes
+    ----------
+    case : Case
+    bridge : vbi.bridge.Bridge
+        With a node at every sensor.
+    vehicles : tuple of vbi.vehicle.VehicleModel
+    entry_of_vehicle : tuple of int
+    motions : tuple of Motion
+    sensors : tuple of (name, x)
+    road : vbi.road.Road
+        Covering every wheel path from t = 0 to ``t[-1]``.
+    newmark : NewmarkParameters
+    dt : float
+        Time step (s).
+    t : ndarray
+        The time grid (s), ``n_steps + 1`` points.
+    tracks : tuple of ndarray of int
+        Per vehicle, the road track under each wheel.
+    warnings : tuple of str
+    """
+
+    case: Case
+    bridge: object
+    vehicles: tuple
+    entry_of_vehicle: tuple[int, ...]
+    motions: tuple[Motion, ...]
+    sensors: tuple[tuple[str, float], ...]
+    road: object
+    newmark: NewmarkParameters
+    dt: float
+    t: np.ndarray
+    tracks: tuple
+    warnings: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -78,6 +130,36 @@ def default_sensors(support_x: np.ndarray) -> list[tuple[str, float]]:
     for j in range(1, n_spans):
         out.append((f"support{j + 1}", float(support_x[j])))
     return out
+
+
+def solver_problems(doc: Document) -> list[Problem]:
+    """The problems of ``solver.coupling`` and ``solver.newmark`` in a case document: a
+    coupling method that is not registered, a Newmark family that is not a preset (other
+    mistakes of these keys are the schema's, :class:`vbi.case.SolverSpec`)."""
+    from vbi.coupling import METHODS
+
+    solver = doc.data.get("solver") if isinstance(doc.data, dict) else None
+    if not isinstance(solver, dict):
+        return []
+    problems = []
+    coupling = solver.get("coupling")
+    if isinstance(coupling, str) and coupling not in METHODS:
+        problems.append(
+            doc.problem(
+                ("solver", "coupling"),
+                f"unknown coupling '{coupling}'; expected one of: {', '.join(METHODS)}",
+            )
+        )
+    newmark = solver.get("newmark")
+    if isinstance(newmark, str) and newmark not in NEWMARK_PRESETS:
+        problems.append(
+            doc.problem(
+                ("solver", "newmark"),
+                f"unknown Newmark family '{newmark}'; expected one of: "
+                f"{', '.join(NEWMARK_PRESETS)}, or a mapping with gamma and beta",
+            )
+        )
+    return problems
 
 
 def _sensors(case: Case, length: float) -> list[tuple[str, float]]:
@@ -230,17 +312,38 @@ def _time_step(case: Case, params, bridge, vehicle_hz, max_speed, rough, warning
     return dt
 
 
-def prepare(case: Case, *, seed=None) -> Prepared:
-    """Build bridge, vehicles, road, wheel histories and the coupled system of ``case``.
+def _check_solver(case: Case) -> None:
+    problems = solver_problems(case.document)
+    if problems:
+        raise InputError(problems)
+
+
+def _wheel_x(t: np.ndarray, motions, models) -> np.ndarray:
+    """x (m) of every wheel at times ``t``, shape (len(t), n_wheels)."""
+    xs = []
+    for motion, model in zip(motions, models, strict=True):
+        front = motion.front_position(t)[:, None]
+        xs.append(front - motion.direction * np.asarray(model.wheel_offset, float)[None, :])
+    return np.concatenate(xs, axis=1)
+
+
+def plan(case: Case, *, seed=None) -> Plan:
+    """Check ``case`` and build its bridge, vehicles, road and time grid (no histories).
 
     Parameters
     ----------
     case : Case
     seed : int or numpy.random.SeedSequence, optional
         Overrides the road's seed (batch studies pass child seeds).
+
+    Raises
+    ------
+    InputError
+        Every check of the case, at its key path.
     """
     from vbi.bridge import build_bridge
 
+    _check_solver(case)
     doc = case.document
     warnings: list[str] = []
     length = float(sum(case.bridge.spans))
@@ -272,16 +375,12 @@ def prepare(case: Case, *, seed=None) -> Prepared:
         np.minimum([0 if s in (None, "left") else 1 for s in m.wheel_side], road.n_tracks - 1)
         for m in models
     ]
-    try:
-        contact = contact_history(
-            t, motions, [m.wheel_offset for m in models], tracks, bridge, road
-        )
+    x = _wheel_x(t, motions, models)
+    try:  # the check the road makes when the contact history evaluates it
+        road.elevation(np.array([x.min(), x.max()]), 0)
     except ValueError as exc:
         raise doc.error(("road",), f"the road does not cover every wheel path: {exc}") from None
-    system = assemble_system(
-        bridge, models, contact, NewmarkCoefficients.of(params, dt), case.gravity
-    )
-    return Prepared(
+    return Plan(
         case,
         bridge,
         tuple(models),
@@ -291,7 +390,49 @@ def prepare(case: Case, *, seed=None) -> Prepared:
         road,
         params,
         dt,
-        contact,
-        system,
+        t,
+        tuple(tracks),
         tuple(warnings),
     )
+
+
+def build(plan: Plan) -> Prepared:
+    """The contact history and coupled system of a checked :class:`Plan`."""
+    case, bridge, road = plan.case, plan.bridge, plan.road
+    doc = case.document
+    t, motions, models, tracks = plan.t, plan.motions, plan.vehicles, plan.tracks
+    try:
+        contact = contact_history(
+            t, motions, [m.wheel_offset for m in models], tracks, bridge, road
+        )
+    except ValueError as exc:
+        raise doc.error(("road",), f"the road does not cover every wheel path: {exc}") from None
+    system = assemble_system(
+        bridge, models, contact, NewmarkCoefficients.of(plan.newmark, plan.dt), case.gravity
+    )
+    return Prepared(
+        case,
+        bridge,
+        tuple(models),
+        plan.entry_of_vehicle,
+        tuple(motions),
+        plan.sensors,
+        road,
+        plan.newmark,
+        plan.dt,
+        contact,
+        system,
+        plan.warnings,
+    )
+
+
+def prepare(case: Case, *, seed=None) -> Prepared:
+    """Build bridge, vehicles, road, wheel histories and the coupled system of ``case``.
+
+    Parameters
+    ----------
+    case : Case
+    seed : int or numpy.random.SeedSequence, optional
+        Overrides the road's seed (batch studies pass child seeds).
+    """
+    return build(plan(case, seed=seed))

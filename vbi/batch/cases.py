@@ -2,7 +2,7 @@
 
 The runs of a batch usually share bridge and vehicle (their data inlined by the parent) and
 differ in speed, start and road. :class:`CaseBuilder` validates each run's case with
-:func:`vbi.case.case_from_document` (the same spec models, the same errors with key paths),
+:func:`vbi.checks.case_from_document` (the same spec models, the same errors with key paths),
 but resolves an inlined bridge or vehicle only the first time its data is seen, and
 records the case text as JSON (which is YAML 1.2) instead of re-emitting YAML: for runs of a
 few tens of milliseconds, the YAML emitter would otherwise cost more than the crossing.
@@ -14,7 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from vbi.case import Case, case_from_document
+from vbi.case import Case
+from vbi.checks import case_from_document, checked_bridge_spec, checked_vehicle_spec
 from vbi.config import Document
 
 __all__ = ["CaseBuilder"]
@@ -27,12 +28,9 @@ class CaseBuilder:
         self._parts: dict[tuple[str, str], Any] = {}
 
     def _part(self, kind: str, data: Any, doc: Document, at: tuple) -> Any:
-        from vbi.bridge import bridge_spec_from
-        from vbi.vehicle import vehicle_spec_from
-
         key = (kind, json.dumps(data, sort_keys=True))
         if key not in self._parts:
-            build = bridge_spec_from if kind == "bridge" else vehicle_spec_from
+            build = checked_bridge_spec if kind == "bridge" else checked_vehicle_spec
             self._parts[key] = build(doc.sub(*at))
         return self._parts[key]
 

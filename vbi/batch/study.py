@@ -363,7 +363,7 @@ def _check_value(
     doc: Document, base: Document, at: KeyPath, path: KeyPath, value: Any, cache: dict
 ) -> None:
     """The base case with one value set must be valid (alone, without the other keys)."""
-    from vbi.case import case_from_document
+    from vbi.checks import case_from_document
 
     try:
         data = set_key(_inline(base, json.loads(json.dumps(base.data)), cache), path, value)
@@ -396,7 +396,7 @@ def _representative(dist: Any) -> Any:
 
 def study_from(doc: Document) -> Study:
     """Validate a study document (and its base case); every problem is reported."""
-    from vbi.case import case_from_document
+    from vbi.checks import case_from_document
 
     top = validate(StudyFileSpec, doc)
     base = _base_document(doc, top)

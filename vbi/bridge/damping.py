@@ -9,10 +9,9 @@ at two modes i, j gives the two equations whose solution is
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
-
-from vbi.bridge.spec import RatioDamping, RayleighDamping
 
 __all__ = ["modal_damping_ratios", "rayleigh_coefficients", "rayleigh_from_ratio"]
 
@@ -32,21 +31,22 @@ def modal_damping_ratios(alpha: float, beta: float, omega: np.ndarray) -> np.nda
 
 
 def rayleigh_coefficients(
-    damping: RatioDamping | RayleighDamping | None,
+    damping: Any,
     angular_frequencies: Callable[[int], np.ndarray],
 ) -> tuple[float, float]:
     """(α 1/s, β s) of a damping spec.
 
     Parameters
     ----------
-    damping : RatioDamping, RayleighDamping or None
+    damping : object or None
+        A ratio spec (``ratio``, ``modes``: 1-based) or a Rayleigh spec (``alpha``, ``beta``);
         None (and ``ratio: 0``) is no damping.
     angular_frequencies : callable
         ``angular_frequencies(n)`` returns the n lowest ω (rad/s); called only for a ratio.
     """
     if damping is None:
         return 0.0, 0.0
-    if isinstance(damping, RayleighDamping):
+    if not hasattr(damping, "ratio"):  # given as alpha, beta
         return damping.alpha, damping.beta
     if damping.ratio == 0:
         return 0.0, 0.0

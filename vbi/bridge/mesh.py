@@ -13,10 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from vbi.bridge.spec import POSITION_TOLERANCE, BridgeSpec, Section
+from vbi.beam_rules import POSITION_TOLERANCE
+
+if TYPE_CHECKING:
+    from vbi.input.bridge import BeamSpec as BridgeSpec
 
 __all__ = ["Mesh", "build_mesh"]
 
@@ -67,7 +71,7 @@ def _break_points(spec: BridgeSpec, extra: np.ndarray) -> np.ndarray:
     length = spec.length
     tol = POSITION_TOLERANCE * length
     others = [extra]
-    if not isinstance(spec.section, Section):
+    if isinstance(spec.section, tuple | list):  # segments
         others.append([s.start for s in spec.section] + [s.end for s in spec.section])
     others.append([d.start for d in spec.damage] + [d.end for d in spec.damage])
     points = np.clip(np.concatenate([np.asarray(p, dtype=float) for p in others]), 0.0, length)
@@ -92,7 +96,7 @@ def _subdivide(points: np.ndarray, spec: BridgeSpec) -> np.ndarray:
 
 def _properties(spec: BridgeSpec, xm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(EI N m², mass kg/m) at element midpoints ``xm``, damage applied."""
-    if isinstance(spec.section, Section):
+    if not isinstance(spec.section, tuple | list):  # one section
         E = np.full(xm.shape, spec.section.E)
         I = np.full(xm.shape, spec.section.I)
         m = np.full(xm.shape, spec.section.mass_per_length)

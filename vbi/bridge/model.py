@@ -26,19 +26,22 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from vbi.beam_rules import POSITION_TOLERANCE
 from vbi.bridge.assembly import assemble, element_dofs, half_bandwidth
 from vbi.bridge.damping import rayleigh_coefficients
 from vbi.bridge.element import shape_functions
 from vbi.bridge.mesh import build_mesh
 from vbi.bridge.modes import Modes, natural_modes
-from vbi.bridge.spec import POSITION_TOLERANCE, BridgeSpec
 from vbi.bridge.supports import free_dof_map, support_springs
+
+if TYPE_CHECKING:
+    from vbi.input.bridge import BeamSpec as BridgeSpec
 
 __all__ = ["QUANTITIES", "Bridge", "build_bridge"]
 

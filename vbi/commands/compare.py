@@ -179,7 +179,7 @@ def _print_table(comparison) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbi.case import load_case
+    from vbi.checks import load_case
     from vbi.commands.run import progress_bar
     from vbi.compare import compare, parse_methods
 

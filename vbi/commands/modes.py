@@ -6,8 +6,9 @@ import argparse
 
 import numpy as np
 
-from vbi.bridge import build_bridge, load_bridge
+from vbi.bridge import build_bridge
 from vbi.bridge.damping import modal_damping_ratios
+from vbi.checks import load_bridge
 from vbi.commands._common import format_table, print_json
 from vbi.errors import InputError, Problem
 

@@ -77,8 +77,8 @@ def _seed(text: str) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbi.road import RoadExtent, build_road, iri, road_spec_from, track_count
-    from vbi.road.spec import check_files
+    from vbi.input.road import check_files, road_spec_from
+    from vbi.road import RoadExtent, build_road, iri, track_count
 
     doc = read_yaml(args.file)
     road_doc, extent_of = _road_document(doc, args.length)
@@ -154,7 +154,9 @@ def _case_extent(doc: Document) -> tuple[float, float, float, float]:
 
 def _bridge_length(doc: Document) -> float:
     try:
-        from vbi.bridge import bridge_spec_from, build_bridge, load_bridge
+        from vbi.bridge import build_bridge
+        from vbi.checks import checked_bridge_spec as bridge_spec_from
+        from vbi.checks import load_bridge
     except ImportError:
         raise doc.error(
             ("bridge",), "cannot tell the bridge length (vbi.bridge unavailable); give --length"

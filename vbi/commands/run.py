@@ -135,7 +135,7 @@ def print_summary(summary: dict, out: Path | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbi.case import load_case
+    from vbi.checks import load_case
     from vbi.errors import RunError
     from vbi.simulate import simulate
 

@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import argparse
 
+from vbi.checks import load_vehicle
 from vbi.commands._common import format_table, print_json
 from vbi.config import library_names
-from vbi.vehicle import STANDARD_GRAVITY, VehicleModel, build_vehicles, load_vehicle
+from vbi.vehicle import STANDARD_GRAVITY, VehicleModel, build_vehicles
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -62,15 +62,17 @@ register_kind(
         "vbi.batch:check_document",
     )
 )
-register_kind(Kind("case", lambda d: "bridge" in d and "vehicles" in d, "vbi.case:check_document"))
-register_kind(Kind("bridge", lambda d: "spans" in d, "vbi.bridge:check_document"))
 register_kind(
-    Kind("vehicle", lambda d: "kind" in d or "tractor" in d, "vbi.vehicle:check_document")
+    Kind("case", lambda d: "bridge" in d and "vehicles" in d, "vbi.checks:check_case_document")
+)
+register_kind(Kind("bridge", lambda d: "spans" in d, "vbi.checks:check_bridge_document"))
+register_kind(
+    Kind("vehicle", lambda d: "kind" in d or "tractor" in d, "vbi.checks:check_vehicle_document")
 )
 register_kind(
     Kind(
         "profile",
         lambda d: bool({"profile", "components", "left", "right"} & set(d)),
-        "vbi.road:check_document",
+        "vbi.input.road:check_document",
     )
 )

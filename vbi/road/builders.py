@@ -9,14 +9,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from vbi.errors import InputError, Problem
+from vbi.measured import read_profile_csv, resolve_path
 from vbi.road import iso8608
-from vbi.road.components import CoherenceSpec, FileSpec
-from vbi.road.measured import read_profile_csv
+from vbi.road.extent import RoadExtent
 from vbi.road.profiles import (
     Box,
     CosineBump,
@@ -28,13 +28,12 @@ from vbi.road.profiles import (
     Sum,
     Zero,
 )
-from vbi.road.spec import resolve_path
 from vbi.road.tracks import coherence_function
 
-if TYPE_CHECKING:
-    from vbi.road.model import RoadExtent
+__all__ = ["SEEDED_TYPES", "BuildContext", "component_profiles"]
 
-__all__ = ["BuildContext", "component_profiles"]
+#: Profile types whose builder draws from a seed (random profiles).
+SEEDED_TYPES = frozenset({"iso8608"})
 
 
 @dataclass(frozen=True)
@@ -46,7 +45,7 @@ class BuildContext:
     extent: RoadExtent
     x_range: tuple[float, float]
     base_dir: Path | None
-    coherence: CoherenceSpec | None
+    coherence: Any
     n_variants: int
     margin: float
 
@@ -111,7 +110,7 @@ def _plank(spec, ctx, seed) -> tuple[Profile, ...]:
     return (boxes[0] if len(boxes) == 1 else Sum(boxes),)
 
 
-def _file(spec: FileSpec, ctx, seed) -> tuple[Profile, ...]:
+def _file(spec, ctx, seed) -> tuple[Profile, ...]:
     path = resolve_path(spec.path, ctx.base_dir)
     measured = read_profile_csv(path, spec.x_unit, spec.elevation_unit)
     x = measured.x + spec.x_offset

@@ -1,6 +1,6 @@
 """The built road: r(x) and dr/dx per wheel track over approach, bridge and exit.
 
-``build_road(spec, extent, seed, base_dir)`` turns a :class:`~vbi.road.spec.RoadSpec` into a
+``build_road(spec, extent, seed, base_dir)`` turns a road spec (:mod:`vbi.input.road`) into a
 frozen :class:`Road`. Positions x are road coordinates (m) along the bridge from its left end
 (the approach is at x < 0, vehicles drive toward +x); elevations are positive up (m).
 
@@ -14,52 +14,19 @@ first) draws from ``SeedSequence(seed_entropy, spawn_key=(i,))``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from vbi.road.builders import BuildContext, component_profiles
-from vbi.road.components import RANDOM_TYPES, FileSpec
+from vbi.measured import read_profile_csv, resolve_path
+from vbi.road.builders import SEEDED_TYPES, BuildContext, component_profiles
 from vbi.road.envelope import MovingAverage
-from vbi.road.measured import read_profile_csv
+from vbi.road.extent import RoadExtent
 from vbi.road.profiles import Sum, Surface
-from vbi.road.spec import RoadSpec, TrackPlan, resolve_path
 
 __all__ = ["Road", "RoadExtent", "build_road", "seed_entropy", "track_count"]
-
-
-@dataclass(frozen=True)
-class RoadExtent:
-    """Where the road must be defined.
-
-    Attributes
-    ----------
-    x_start, x_end : float
-        Range of x (m) any wheel may reach: approach, bridge and exit.
-    bridge_start, bridge_end : float
-        The bridge's ends (m), where planks / expansion joints sit.
-    n_tracks : int
-        1 (planar vehicles) or 2 (left and right wheel tracks).
-    """
-
-    x_start: float
-    x_end: float
-    bridge_start: float
-    bridge_end: float
-    n_tracks: int = 1
-
-    def __post_init__(self) -> None:
-        values = (self.x_start, self.x_end, self.bridge_start, self.bridge_end)
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"road extent must be finite, got {values}")
-        if not self.x_start < self.x_end:
-            raise ValueError(f"road extent needs x_start < x_end, got {self.x_start, self.x_end}")
-        if not self.bridge_start <= self.bridge_end:
-            raise ValueError("road extent needs bridge_start <= bridge_end")
-        if self.n_tracks not in (1, 2):
-            raise ValueError(f"n_tracks must be 1 or 2, got {self.n_tracks}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -174,7 +141,7 @@ def seed_entropy(seed: int | np.random.SeedSequence | None) -> int:
 
 
 def build_road(
-    spec: RoadSpec,
+    spec: Any,
     extent: RoadExtent,
     seed: int | np.random.SeedSequence | None = None,
     base_dir: str | Path | None = None,
@@ -184,7 +151,8 @@ def build_road(
     Parameters
     ----------
     spec : RoadSpec
-        The validated road spec.
+        The validated road spec (:mod:`vbi.input.road`; read by attribute: ``track_plans()``,
+        ``is_random``, ``seed``, ``coherence_spec``, ``components_with_paths()``).
     extent : RoadExtent
         x range (m), bridge ends (m) and number of wheel tracks.
     seed : int or numpy.random.SeedSequence, optional
@@ -221,13 +189,13 @@ def build_road(
     return Road(extent.n_tracks, extent.x_start, extent.x_end, entropy, surfaces)
 
 
-def _plan_variants(plan: TrackPlan, ctx: BuildContext, entropy, counter) -> list[Surface]:
+def _plan_variants(plan, ctx: BuildContext, entropy, counter) -> list[Surface]:
     """The plan's surface for each track (left, right): components with one variant are
     shared, those with two (a coherent random pair, a two-track file) give one to each."""
     per_component = []
     for _, component in plan.components:
         child = None
-        if component.profile in RANDOM_TYPES:
+        if component.profile in SEEDED_TYPES:
             child = np.random.SeedSequence(entropy, spawn_key=(next(counter),))
         per_component.append(component_profiles(component, ctx, child))
     out = []
@@ -240,14 +208,14 @@ def _plan_variants(plan: TrackPlan, ctx: BuildContext, entropy, counter) -> list
     return out
 
 
-def track_count(spec: RoadSpec, base_dir: str | Path | None = None) -> int:
+def track_count(spec: Any, base_dir: str | Path | None = None) -> int:
     """Number of distinct wheel tracks ``spec`` defines: 2 for left/right tracks, a coherent
     random pair or a two-track measured file; else 1."""
     if len(spec.track_plans()) == 2 or spec.coherence_spec is not None:
         return 2
     base = Path(base_dir) if base_dir is not None else None
     for _, c in spec.components_with_paths():
-        if isinstance(c, FileSpec):
+        if c.profile == "file":
             measured = read_profile_csv(resolve_path(c.path, base), c.x_unit, c.elevation_unit)
             if len(measured.tracks) == 2:
                 return 2

@@ -17,7 +17,6 @@ import math
 import numpy as np
 
 from vbi.vehicle.model import VehicleModel
-from vbi.vehicle.spec import MovingForceSpec, MovingMassSpec, SprungMassSpec
 
 __all__ = ["build_moving_force", "build_moving_mass", "build_sprung_mass"]
 
@@ -46,18 +45,18 @@ def _one_mass(spec, k: float, c: float, tyre_k: float, tyre_c: float, offset: fl
     )
 
 
-def build_sprung_mass(spec: SprungMassSpec, offset: float = 0.0) -> VehicleModel:
+def build_sprung_mass(spec, offset: float = 0.0) -> VehicleModel:
     """One mass m [kg] on one spring k [N/m] and damper c [N s/m] to the contact point."""
     k, c = spec.spring.k, spec.spring.c
     return _one_mass(spec, k, c, k, c, offset)
 
 
-def build_moving_mass(spec: MovingMassSpec, offset: float = 0.0) -> VehicleModel:
+def build_moving_mass(spec, offset: float = 0.0) -> VehicleModel:
     """A mass m [kg] in rigid contact with the road (tyre_k = inf, K = [[0]])."""
     return _one_mass(spec, 0.0, 0.0, math.inf, 0.0, offset)
 
 
-def build_moving_force(spec: MovingForceSpec, offset: float = 0.0) -> VehicleModel:
+def build_moving_force(spec, offset: float = 0.0) -> VehicleModel:
     """Constant loads [N] at the axles' spacings; no DOFs."""
     xs = np.array([a.x for a in spec.axles])
     n_axles = len(xs)

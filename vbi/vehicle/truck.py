@@ -26,6 +26,7 @@ model no roll.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -39,17 +40,24 @@ from vbi.vehicle.assemble import (
 )
 from vbi.vehicle.kinematics import BodyKinematics, DofLayout, axle_point, stack
 from vbi.vehicle.model import VehicleModel
-from vbi.vehicle.spec import (
-    ArticulatedSpec,
-    AxleSpec,
-    BodySpec,
-    RigidSpec,
-    axle_positions,
-)
 
 __all__ = ["build_truck", "truck_dofs"]
 
 SIDES = {"left": 1.0, "right": -1.0}
+
+
+def _articulated(spec) -> bool:
+    """Whether the spec is a tractor with a semi-trailer (``kind: articulated``)."""
+    return spec.kind == "articulated"
+
+
+def _axle_x(tractor, trailer) -> list[float]:
+    """x of every axle in the tractor's frame (from its centre of gravity, forward) [m]."""
+    xs = [a.x for a in tractor.axles]
+    if trailer is not None:
+        hinge = trailer.articulation
+        xs += [hinge.x_tractor - hinge.x_trailer + a.x for a in trailer.axles]
+    return xs
 
 
 @dataclass(frozen=True)
@@ -67,7 +75,7 @@ class Wheel:
     ct: float
 
 
-def axle_wheels(axle: AxleSpec, index: int, dimensions: int) -> list[Wheel]:
+def axle_wheels(axle: Any, index: int, dimensions: int) -> list[Wheel]:
     """The wheels of one axle: one (axle totals) in 2D, left and right in 3D."""
     if dimensions == 2:
         sides = [(None, 0.0, 0.0)]
@@ -93,29 +101,29 @@ def axle_wheels(axle: AxleSpec, index: int, dimensions: int) -> list[Wheel]:
     return wheels
 
 
-def _pitches(spec: RigidSpec | ArticulatedSpec) -> bool:
-    return isinstance(spec, ArticulatedSpec) or len(spec.tractor.axles) >= 2
+def _pitches(spec: Any) -> bool:
+    return _articulated(spec) or len(spec.tractor.axles) >= 2
 
 
-def truck_dofs(spec: RigidSpec | ArticulatedSpec) -> DofLayout:
+def truck_dofs(spec: Any) -> DofLayout:
     """DOF names: y_T, [theta_T], [beta_T], [theta_S, [beta_S]], then the wheels."""
     roll = spec.dimensions == 3
-    trailer = isinstance(spec, ArticulatedSpec)
+    trailer = _articulated(spec)
     names = ["y_T"] + ["theta_T"] * _pitches(spec) + ["beta_T"] * roll
     names += (["theta_S"] + ["beta_S"] * roll) * trailer
-    n_axles = len(axle_positions(spec.tractor, spec.trailer if trailer else None))
+    n_axles = len(_axle_x(spec.tractor, spec.trailer if trailer else None))
     for i in range(1, n_axles + 1):
         names += [f"y_{i}"] if not roll else [f"y_{i}L", f"y_{i}R"]
     return DofLayout(tuple(names))
 
 
-def _horizontal_mass(body: BodySpec, dimensions: int) -> float:
+def _horizontal_mass(body: Any, dimensions: int) -> float:
     """The body's mass in forward motion: sprung mass and all its wheels [kg]."""
     wheels = [w for a in body.axles for w in axle_wheels(a, 0, dimensions)]
     return body.mass + sum(w.mass for w in wheels)
 
 
-def _body_parts(body: BodySpec, kin: BodyKinematics) -> list[Inertia]:
+def _body_parts(body: Any, kin: BodyKinematics) -> list[Inertia]:
     parts = [Inertia(body.mass, kin.vertical, weight=True)]
     if body.pitch_inertia is not None and kin.pitch.any():
         parts.append(Inertia(body.pitch_inertia, kin.pitch))
@@ -157,7 +165,7 @@ def _parts(spec, layout):
     tractor = BodyKinematics.free(layout, "y_T", "theta_T", "beta_T" if roll else None)
     bodies = [(spec.tractor, tractor)]
     inertias: list[Inertia] = []
-    if isinstance(spec, ArticulatedSpec):
+    if _articulated(spec):
         trailer, horizontal = _hinge(spec, layout, tractor, roll)
         bodies.append((spec.trailer, trailer))
         inertias.append(horizontal)
@@ -176,7 +184,7 @@ def _parts(spec, layout):
     return inertias, springs + tyres, wheels, rows
 
 
-def build_truck(spec: RigidSpec | ArticulatedSpec, offset: float = 0.0) -> VehicleModel:
+def build_truck(spec: Any, offset: float = 0.0) -> VehicleModel:
     """Assemble a rigid truck, quarter-car or articulated vehicle.
 
     Parameters
@@ -189,7 +197,7 @@ def build_truck(spec: RigidSpec | ArticulatedSpec, offset: float = 0.0) -> Vehic
     layout = truck_dofs(spec)
     n = layout.n
     inertias, elements, wheels, rows = _parts(spec, layout)
-    xs = axle_positions(spec.tractor, getattr(spec, "trailer", None))
+    xs = _axle_x(spec.tractor, getattr(spec, "trailer", None))
     return VehicleModel(
         name=spec.name or "vehicle",
         kind=spec.kind,

@@ -1,10 +1,10 @@
-"""Vehicle files -> validated specs: ``vehicle_spec_from``, ``load_vehicle``, ``check_document``.
+"""Vehicle files -> validated specs: ``vehicle_spec_from``, ``load_vehicle``.
 
 A vehicle is referenced from a case by a library name (``vbi/vehicle/library/NAME.yaml``) or a
 path relative to the referring file. A ``towed.vehicle`` may itself be such a reference.
-Besides the key-by-key checks of :mod:`vbi.vehicle.spec`, a vehicle must stand on a rigid road:
-a stiffness matrix that is not positive definite (a mechanism, e.g. a hinge right above the only
-tractor axle) is an input error.
+Besides the key-by-key checks of :mod:`vbi.input.vehicle`, a vehicle must stand on a rigid
+road: that check needs the vehicle's model and is made above the models
+(:func:`vbi.checks.check_vehicle`).
 """
 
 from __future__ import annotations
@@ -12,13 +12,10 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping
 
-import numpy as np
-
 from vbi.config import Document, load_document, validate
-from vbi.vehicle.build import build_vehicles
-from vbi.vehicle.spec import KIND_MODELS
+from vbi.input.vehicle import KIND_MODELS
 
-__all__ = ["check_document", "load_vehicle", "vehicle_spec_from"]
+__all__ = ["load_vehicle", "vehicle_spec_from"]
 
 
 def _kind_model(doc: Document):
@@ -77,22 +74,7 @@ def vehicle_spec_from(doc: Document):
     spec = validate(model, doc, context={"dimensions": _dimensions(doc)})
     if spec.name is None and doc.path is not None and not doc.prefix:
         spec = spec.model_copy(update={"name": doc.path.stem})
-    _check_stable(spec, doc)
     return spec
-
-
-def _check_stable(spec, doc: Document) -> None:
-    for vehicle in build_vehicles(spec):
-        if vehicle.n_dofs == 0:
-            continue
-        free = ~np.isin(np.arange(vehicle.n_dofs), vehicle.wheel_dof[vehicle.rigid_contact])
-        K = vehicle.K[np.ix_(free, free)]
-        if free.any() and np.linalg.eigvalsh(K).min() <= 1e-9 * np.abs(K).max():
-            raise doc.error(
-                (),
-                f"vehicle '{vehicle.name}' is a mechanism on a rigid road (its stiffness matrix "
-                "is singular): check the axle and articulation positions",
-            )
 
 
 def load_vehicle(ref: str, referrer: Document | None = None, at: tuple = ()):
@@ -107,8 +89,3 @@ def load_vehicle(ref: str, referrer: Document | None = None, at: tuple = ()):
         The document and key path where the reference was written (for errors).
     """
     return vehicle_spec_from(load_document(ref, "vehicle", referrer, at))
-
-
-def check_document(doc: Document):
-    """``vbi validate``'s check of a vehicle file: the validated spec, or InputError."""
-    return vehicle_spec_from(doc)

@@ -1,8 +1,9 @@
-"""Bridge input: the validated, frozen description of a bridge as written in YAML.
+"""Bridge input: the beam bridge spec, as written in YAML, validated and frozen.
 
 A bridge file (``bridges/ss-25m.yaml``) reads::
 
     name: ss-25m
+    kind: beam                          # optional: the default (vbi.input.bridge_kinds)
     description: ...
     spans: [25.0]                       # m, left to right
     supports: [pinned, pinned]          # one per span end: len(spans) + 1
@@ -25,7 +26,7 @@ met exactly at two modes (default 1 and 2) or by ``{alpha: 1/s, beta: s}``; abse
 from __future__ import annotations
 
 import itertools
-from typing import Annotated, Any, Union
+from typing import Annotated, Any, Literal, Union
 
 import numpy as np
 from pydantic import (
@@ -38,20 +39,21 @@ from pydantic import (
     model_validator,
 )
 
-from vbi.bridge.supports import ElasticSupport, Support, is_mechanism, support_stiffness
+from vbi.beam_rules import POSITION_TOLERANCE, is_mechanism
+from vbi.input.supports import ElasticSupport, Support
 from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = [
     "DEFAULT_ELEMENTS_PER_SPAN",
     "MAX_ELEMENTS_PER_SPAN",
-    "BridgeSpec",
+    "POSITION_TOLERANCE",
+    "BeamSpec",
     "Damage",
     "ElasticSupport",
     "RatioDamping",
     "RayleighDamping",
     "Section",
     "Segment",
-    "support_stiffness",
 ]
 
 #: Elements per span when neither ``elements_per_span`` nor ``element_length`` is given.
@@ -60,9 +62,6 @@ DEFAULT_ELEMENTS_PER_SPAN = 20
 #: Most elements a span may ask for. Round-off in K grows like ε (span/h)⁴: at 1000 elements
 #: per span it reaches ~1e-4 relative, far above the discretisation error (1e-13 for mode 1).
 MAX_ELEMENTS_PER_SPAN = 1000
-
-#: Relative tolerance (times the bridge length) for positions that must coincide (m / m).
-POSITION_TOLERANCE = 1e-9
 
 
 # --------------------------------------------------------------------------- section, damage
@@ -174,8 +173,8 @@ def _spans(value: Any) -> Any:
     return value
 
 
-class BridgeSpec(Spec):
-    """A bridge: spans, supports, mesh density, section, damping and damage (SI units).
+class BeamSpec(Spec):
+    """A beam bridge: spans, supports, mesh density, section, damping and damage (SI units).
 
     See the module docstring for the YAML form. Cross-field rules (checked here, so that
     they hold however the spec is made): one support per span end; the beam must not be a
@@ -183,6 +182,7 @@ class BridgeSpec(Spec):
     and do not overlap; at most one of ``elements_per_span`` and ``element_length``.
     """
 
+    kind: Literal["beam"] = "beam"
     name: str | None = None
     description: str = ""
     spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]

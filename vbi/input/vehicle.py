@@ -40,7 +40,7 @@ is a 2-axle rigid), ``kind: quarter-car`` a ``tractor`` with exactly one axle,
 ``kind: moving-force`` is ``{axles: [{x, load}, ...]}`` (x front to rear [m], load [N]).
 
 Checks that depend on ``dimensions`` (track required in 3D, roll inertia, per-side values) read
-it from the validation context, which :func:`vbi.vehicle.loading.vehicle_spec_from` fills in
+it from the validation context, which :func:`vbi.input.vehicle_files.vehicle_spec_from` fills in
 from the file, so that each error points at the offending key; the vehicle-level validators
 repeat them for specs built without that context.
 """
@@ -51,8 +51,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from vbi.spec import Finite, Positive, Spec, bad
-from vbi.vehicle.spec_parts import (
+from vbi.input.vehicle_parts import (
     ArticulationSpec,
     AxleSpec,
     BodySpec,
@@ -64,6 +63,7 @@ from vbi.vehicle.spec_parts import (
     check_dimensions,
     check_order,
 )
+from vbi.spec import Finite, Positive, Spec, bad
 
 __all__ = [
     "KIND_MODELS",

@@ -29,7 +29,6 @@ from __future__ import annotations
 import difflib
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import (
@@ -44,7 +43,7 @@ from pydantic import (
 
 from vbi.config import Document, validate
 from vbi.errors import InputError
-from vbi.road.components import (
+from vbi.input.road_components import (
     COMPONENTS,
     RANDOM_TYPES,
     CoherenceSpec,
@@ -52,7 +51,7 @@ from vbi.road.components import (
     EnvelopeSpec,
     FileSpec,
 )
-from vbi.road.measured import read_profile_csv
+from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
 __all__ = [
@@ -335,14 +334,6 @@ def check_files(spec: RoadSpec, doc: Document) -> None:
             problems.extend(exc.problems)
     if problems:
         raise InputError(problems)
-
-
-def resolve_path(path: str, base_dir: Path | None) -> Path:
-    """``path`` as written in a spec, resolved against ``base_dir`` when relative."""
-    p = Path(path).expanduser()
-    if not p.is_absolute() and base_dir is not None:
-        p = Path(base_dir) / p
-    return p
 
 
 def check_document(doc: Document) -> RoadSpec:

@@ -31,7 +31,7 @@ import numpy as np
 
 from vbi.errors import InputError, Problem
 
-__all__ = ["LENGTH_UNITS", "MIN_ROWS", "MeasuredProfile", "read_profile_csv"]
+__all__ = ["LENGTH_UNITS", "MIN_ROWS", "MeasuredProfile", "read_profile_csv", "resolve_path"]
 
 #: Length units accepted in headers and keys, in metres.
 LENGTH_UNITS: dict[str, float] = {
@@ -232,3 +232,11 @@ def _track_order(names: list[str]) -> list[int]:
         if lower == ["right", "left"]:
             return [1, 0]
     return list(range(len(names) - 1))
+
+
+def resolve_path(path: str, base_dir: Path | None) -> Path:
+    """``path`` as written in a spec, resolved against ``base_dir`` when relative."""
+    p = Path(path).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    return p

@@ -24,7 +24,7 @@ end; the approach is at x < 0); heights and depths in metres, positive up.
     the bridge ends (``ends: both | entry | exit``), centred ``offset`` metres (positive in the
     travel direction) from the bridge end.
 ``file``
-    A measured profile from a CSV file; see :mod:`vbi.road.measured`.
+    A measured profile from a CSV file; see :mod:`vbi.measured`.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from typing import Annotated, Literal
 
 from pydantic import BeforeValidator, Field, ValidationInfo, field_validator, model_validator
 
-from vbi.road.measured import LENGTH_UNITS
+from vbi.measured import LENGTH_UNITS
 from vbi.spec import Finite, Positive, Spec, bad
 
 __all__ = [

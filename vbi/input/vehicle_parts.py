@@ -1,6 +1,6 @@
 """Input models of a vehicle's parts: springs, tyres, axles, bodies, the articulation.
 
-See :mod:`vbi.vehicle.spec` for the file format. Checks that depend on the vehicle's
+See :mod:`vbi.input.vehicle` for the file format. Checks that depend on the vehicle's
 ``dimensions`` (track and roll inertia required in 3D, 3D-only keys) read it from the
 validation context (``{"dimensions": 2 | 3}``), so that each error points at its key.
 """
