@@ -29,7 +29,6 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.linalg import expm
-from scipy.signal import lfilter
 
 __all__ = [
     "BASE_LENGTH",
@@ -117,6 +116,8 @@ def _mean_abs(v: np.ndarray) -> float:
 
 def _stroke_rate(y: np.ndarray, dx: float) -> np.ndarray:
     """ż_s − ż_u (m/s) at each sample of the smoothed profile ``y`` (m), step ``dx`` (m)."""
+    from scipy.signal import lfilter  # here: importing scipy.signal costs ~0.4 s
+
     a, b, c = golden_car()
     h = dx / IRI_SPEED
     phi, bd0, bd1 = _first_order_hold(a, b, h)
