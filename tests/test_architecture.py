@@ -2,16 +2,18 @@
 
 Layers, bottom to top (a module may import its own layer and the layers the rules allow):
 
-- base: ``vbi`` (the package's lazy front door), ``vbi.errors``, and the plain shared rules
-  ``vbi.beam_rules`` and ``vbi.measured`` (numpy only);
+- base: ``vbi`` (the package's lazy front door), ``vbi.errors``, the plain shared rules
+  ``vbi.beam_rules`` and ``vbi.measured`` (numpy only) and the table of output quantities
+  ``vbi.quantities``;
 - input: ``vbi.spec``, ``vbi.config``, ``vbi.input``, ``vbi.case`` (pydantic and ruamel live
   here only);
 - models: ``vbi.bridge``, ``vbi.vehicle``, ``vbi.road``, ``vbi.contact``, ``vbi.integrate``,
   ``vbi.timestep``;
 - coupling: ``vbi.coupling``;
-- pipeline: ``vbi.prepare``, ``vbi.checks``, ``vbi.reduce``, ``vbi.results``, ``vbi.simulate``,
-  ``vbi.compare``, ``vbi.batch``;
-- top: ``vbi.io``, ``vbi.plots``, ``vbi.cli``, ``vbi.commands``, ``vbi.__main__``.
+- pipeline: ``vbi.prepare``, ``vbi.checks``, ``vbi.pipeline``, ``vbi.reduce``, ``vbi.results``,
+  ``vbi.simulate``, ``vbi.compare``;
+- top: ``vbi.io``, ``vbi.plots``, ``vbi.batch`` (studies write their HDF5 store through
+  ``vbi.io``), ``vbi.cli``, ``vbi.commands``, ``vbi.__main__``.
 
 Imports are read with :mod:`ast`, at module level and inside functions; ``if TYPE_CHECKING:``
 blocks are not imports.
@@ -31,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "vbi"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "base": ("vbi", "vbi.errors", "vbi.beam_rules", "vbi.measured"),
+    "base": ("vbi", "vbi.errors", "vbi.beam_rules", "vbi.measured", "vbi.quantities"),
     "input": ("vbi.spec", "vbi.config", "vbi.input", "vbi.case"),
     "models": (
         "vbi.bridge",
@@ -45,13 +47,13 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "pipeline": (
         "vbi.prepare",
         "vbi.checks",
+        "vbi.pipeline",
         "vbi.reduce",
         "vbi.results",
         "vbi.simulate",
         "vbi.compare",
-        "vbi.batch",
     ),
-    "top": ("vbi.io", "vbi.plots", "vbi.cli", "vbi.commands", "vbi.__main__"),
+    "top": ("vbi.io", "vbi.plots", "vbi.batch", "vbi.cli", "vbi.commands", "vbi.__main__"),
 }
 
 #: layer -> the layers it must not import.
@@ -63,10 +65,6 @@ FORBIDDEN: dict[str, set[str]] = {
     "pipeline": {"top"},
     "top": set(),
 }
-
-#: Files of the pipeline that import io today; they are being reworked in another stream
-#: (the batch store and worker write HDF5 through vbi.io).
-PIPELINE_IO_PENDING = {"vbi/batch/store.py", "vbi/batch/worker.py"}
 
 
 def _module_name(path: Path) -> str:
@@ -175,10 +173,7 @@ def test_layers_import_only_downward(layer):
 
 def test_pipeline_imports_no_io_plots_or_cli():
     bad = violations({"pipeline"})
-    pending = [edge for edge in bad if edge.split(" -> ")[0] in PIPELINE_IO_PENDING]
-    assert not [edge for edge in bad if edge not in pending], "\n".join(bad)
-    if pending:
-        pytest.xfail("pipeline -> io in vbi/batch/store.py, vbi/batch/worker.py: " + str(pending))
+    assert not bad, "pipeline imports what it must not:\n" + "\n".join(bad)
 
 
 def test_the_checker_sees_a_violation():
