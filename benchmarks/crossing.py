@@ -135,7 +135,7 @@ def main() -> None:
         c = case(truck, elements=n, dt=1e-3)
         prep = prepare(c)
         t, _ = per_step(c, repeat=1 if n > 400 else 3)
-        from vbi.coupling.linear import DENSE_LIMIT
+        from vbi.bridge.solvers import DENSE_LIMIT
 
         kind = "dense" if prep.system.nb <= DENSE_LIMIT else "banded"
         print(f"{n:8d}  {prep.system.nb:11d}  {kind:7s}  {t * 1e6:10.1f}")

@@ -119,7 +119,8 @@ def test_chunk_sink_sees_the_same_histories():
             if top > lo:
                 out[lo:top] = states[: top - lo, b]
 
-    assert march_lockstep([p.system for p in preps], on_chunk=sink, chunk=50) is None
+    work = march_lockstep([p.system for p in preps], on_chunk=sink, chunk=50)
+    assert (work.factorizations, work.solves) == (2, 2)  # bridge and vehicles, once a group
     for m, s in zip(full, seen, strict=True):
         np.testing.assert_array_equal(s, m.state)
 

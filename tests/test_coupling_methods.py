@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from crossing import SS25, YANG_YAU, make_case, moving_force
 
-import vbi.coupling.linear
+import vbi.bridge.solvers
 from vbi.coupling import METHODS, CouplingDidNotConverge, march
 from vbi.errors import InputError
 from vbi.simulate import prepare, simulate
@@ -182,7 +182,7 @@ def test_banded_bridge_solver_gives_the_dense_result(monkeypatch):
         solver={"dt": 4e-3},
     )
     dense = {m: simulate(case, coupling=m) for m in ("iterative-history", "moving-force")}
-    monkeypatch.setattr(vbi.coupling.linear, "DENSE_LIMIT", 0)
+    monkeypatch.setattr(vbi.bridge.solvers, "DENSE_LIMIT", 0)
     for m, d in dense.items():
         banded = simulate(case, coupling=m)
         assert banded.info["march_bridge_solver"] == "banded"

@@ -10,7 +10,7 @@ from crossing import SS25, make_case, moving_force
 from scipy.integrate import solve_ivp
 from scipy.linalg import lapack
 
-import vbi.coupling.linear
+import vbi.bridge.solvers
 from vbi.simulate import prepare, simulate
 
 ISO_B = {"profile": "iso8608", "class": "B", "seed": 11}
@@ -97,7 +97,7 @@ def test_banded_and_dense_bridge_solvers_agree(monkeypatch):
         solver={"dt": 2e-3},
     )
     dense = simulate(case)
-    monkeypatch.setattr(vbi.coupling.linear, "DENSE_LIMIT", 0)
+    monkeypatch.setattr(vbi.bridge.solvers, "DENSE_LIMIT", 0)
     banded = simulate(case)
     assert banded.info["march_bridge_solver"] == "banded"
     assert rel_diff(banded.contact_force, dense.contact_force) < 1e-10

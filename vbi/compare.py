@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from vbi.case import Case
-from vbi.coupling import METHODS, CouplingDidNotConverge, March, march
+from vbi.coupling import METHODS, March, MarchFailed, MethodNotApplicable, march, options_from
 from vbi.errors import InputError, Problem, RunError
 from vbi.results import Results
 
@@ -223,12 +223,12 @@ def compare(
         callback = progress(name) if progress is not None else None
         start = time.perf_counter()
         try:
-            result = march(prep.system, name, progress=callback, **options)
-        except (ValueError, CouplingDidNotConverge) as exc:
+            result = march(prep.system, name, progress=callback, **options_from(name, options))
+        except (ValueError, MethodNotApplicable, MarchFailed) as exc:
             if not (explicit or name == reference):
                 skipped[name] = str(exc)
                 continue
-            if isinstance(exc, CouplingDidNotConverge):
+            if isinstance(exc, MarchFailed):
                 raise RunError(f"{case.source}: {exc}") from None
             raise InputError(Problem("--methods", (), f"{name}: {exc}")) from None
         wall = time.perf_counter() - start

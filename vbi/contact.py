@@ -3,8 +3,10 @@
 Vehicles move kinematically: the front axle of vehicle k is at
 ``x(t) = start + direction (v t + ½ a t²)`` and each wheel trails it by its offset
 (``direction`` = +1 toward +x, −1 toward −x). Because the positions are known before the
-run, every contact row (the bridge DOFs and Hermite weights under each wheel, for w and
-dw/dx) and every road elevation is computed once, for all steps, before the time loop.
+run, every contact row (the bridge DOFs and weights under each wheel, for w and dw/dx, as the
+bridge model's :meth:`~vbi.bridge.protocol.Bridge.contact_rows` gives them) and every road
+elevation is computed once, for all steps, before the time loop. A wheel is at the point
+(x, y) with y its lateral position (0 in 2D); the bridge model decides whether it is on the deck.
 """
 
 from __future__ import annotations
@@ -102,12 +104,13 @@ class ContactHistory:
     velocity : ndarray (n_times, n_wheels)
         dx/dt of each wheel (m/s, signed).
     on_bridge : ndarray of bool (n_times, n_wheels)
-        Whether the wheel is on the bridge (0 ≤ x ≤ L).
-    dofs : ndarray of int (n_times, n_wheels, 4)
-        Bridge DOFs under each wheel (arbitrary valid index where the weight is 0).
-    w : ndarray (n_times, n_wheels, 4)
-        Hermite weights for the deflection under the wheel (0 off the bridge).
-    dw : ndarray (n_times, n_wheels, 4)
+        Whether the wheel loads the deck (``Bridge.on_deck``; a beam: 0 ≤ x ≤ L).
+    dofs : ndarray of int (n_times, n_wheels, width)
+        Bridge DOFs under each wheel (arbitrary valid index where the weight is 0); the
+        width is the bridge model's (4 for a Hermite beam).
+    w : ndarray (n_times, n_wheels, width)
+        Weights for the deflection under the wheel (0 off the bridge).
+    dw : ndarray (n_times, n_wheels, width)
         Weights for the slope dw/dx under the wheel (1/m; 0 off the bridge).
     road : ndarray (n_times, n_wheels)
         Road elevation under each wheel (m, positive up).
@@ -133,6 +136,11 @@ class ContactHistory:
     def n_wheels(self) -> int:
         return self.x.shape[1]
 
+    @property
+    def width(self) -> int:
+        """DOFs per contact row (the bridge model's stencil width)."""
+        return self.dofs.shape[2]
+
 
 def contact_history(
     t: np.ndarray,
@@ -141,6 +149,7 @@ def contact_history(
     wheel_tracks: Sequence[np.ndarray],
     bridge,
     road,
+    wheel_lateral: Sequence[np.ndarray] | None = None,
 ) -> ContactHistory:
     """Positions, contact rows and road input of every wheel at times ``t``.
 
@@ -154,10 +163,12 @@ def contact_history(
         Per vehicle, the distance of each wheel behind the vehicle's front axle (m).
     wheel_tracks : sequence of ndarray of int
         Per vehicle, the road track under each wheel.
-    bridge : vbi.bridge.Bridge
-        Provides ``length`` and ``interpolation``.
+    bridge : vbi.bridge.protocol.Bridge
+        Provides ``on_deck`` and ``contact_rows``.
     road : vbi.road.Road
         Provides ``elevation`` and ``slope``.
+    wheel_lateral : sequence of ndarray, optional
+        Per vehicle, each wheel's lateral position y (m, positive left); default 0.
     """
     xs, vs, tracks = [], [], []
     for motion, offsets, trk in zip(motions, wheel_offsets, wheel_tracks, strict=True):
@@ -168,16 +179,25 @@ def contact_history(
     x = np.concatenate(xs, axis=1)
     velocity = np.concatenate(vs, axis=1)
     track = np.concatenate(tracks, axis=1)
-    length = bridge.length
-    on = (x >= 0.0) & (x <= length)
-    flat = np.clip(x, 0.0, length).ravel()
-    dofs, w = bridge.interpolation(flat, 0)
-    _, dw = bridge.interpolation(flat, 1)
-    shape = (*x.shape, 4)
-    mask = on.ravel()[:, None]
-    w = np.where(mask, w, 0.0).reshape(shape)
-    dw = np.where(mask, dw, 0.0).reshape(shape)
-    dofs = np.asarray(dofs, dtype=np.intp).reshape(shape)
+    if wheel_lateral is None:
+        y = np.zeros_like(x)
+    else:
+        y = np.broadcast_to(
+            np.concatenate([np.asarray(a, float) for a in wheel_lateral])[None, :], x.shape
+        )
+    points = np.stack([x.ravel(), y.ravel()], axis=1)
+    on = np.asarray(bridge.on_deck(points), bool)
+    rows = bridge.contact_rows(points[on])
+    width = rows.dofs.shape[1]
+    dofs = np.zeros((on.size, width), dtype=np.intp)  # off the deck: DOF 0, weight 0
+    w = np.zeros((on.size, width))
+    dw = np.zeros((on.size, width))
+    dofs[on], w[on], dw[on] = rows.dofs, rows.w, rows.dw
+    shape = (*x.shape, width)
+    on = on.reshape(x.shape)
+    w = w.reshape(shape)
+    dw = dw.reshape(shape)
+    dofs = dofs.reshape(shape)
     r = road.elevation(x.ravel(), track.ravel()).reshape(x.shape)
     slope = road.slope(x.ravel(), track.ravel()).reshape(x.shape)
     rate = slope * velocity

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vbi.bridge.protocol import Bridge
 from vbi.case import Case
 from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_time
 from vbi.coupling import CoupledSystem, assemble_system
@@ -36,8 +37,8 @@ class Prepared:
     Attributes
     ----------
     case : Case
-    bridge : vbi.bridge.Bridge
-        With a node at every sensor.
+    bridge : vbi.bridge.protocol.Bridge
+        The bridge model (a beam has a node at every sensor).
     vehicles : tuple of vbi.vehicle.VehicleModel
         Towed trailers expanded into vehicles of their own.
     entry_of_vehicle : tuple of int
@@ -54,7 +55,7 @@ class Prepared:
     """
 
     case: Case
-    bridge: object
+    bridge: Bridge
     vehicles: tuple
     entry_of_vehicle: tuple[int, ...]
     motions: tuple[Motion, ...]
@@ -68,28 +69,26 @@ class Prepared:
 
 
 def default_sensors(support_x: np.ndarray) -> list[tuple[str, float]]:
-    """Midspan of every span and every interior support (name, x in m)."""
-    support_x = np.asarray(support_x, float)
-    n_spans = len(support_x) - 1
-    out = []
-    for i in range(n_spans):
-        name = "midspan" if n_spans == 1 else f"span{i + 1}-mid"
-        out.append((name, 0.5 * (support_x[i] + support_x[i + 1])))
-    for j in range(1, n_spans):
-        out.append((f"support{j + 1}", float(support_x[j])))
-    return out
+    """Midspan of every span and every interior support of a beam (name, x in m)."""
+    from vbi.bridge.model import beam_default_sensors
+
+    return [(name, x) for name, (x, _) in beam_default_sensors(support_x)]
 
 
-def _sensors(case: Case, length: float) -> list[tuple[str, float]]:
-    doc = case.document
+def _sensors(case: Case, bridge: Bridge) -> list[tuple[str, float]]:
+    """The case's sensors (name, x), each on the deck, or the bridge model's defaults."""
     if case.output.sensors is None:
-        return default_sensors(np.concatenate([[0.0], np.cumsum(case.bridge.spans)]))
+        return [(name, float(x)) for name, (x, _) in bridge.default_sensors()]
+    doc = case.document
+    extent = bridge.extent
+    given = case.output.sensors
+    on = bridge.on_deck(np.array([[s.x, 0.0] for s in given], float).reshape(-1, 2))
     sensors, names = [], set()
-    for j, s in enumerate(case.output.sensors):
-        if not 0.0 <= s.x <= length:
+    for j, (s, ok) in enumerate(zip(given, on, strict=True)):
+        if not ok:
             raise doc.error(
                 ("output", "sensors", j, "x"),
-                f"must be on the bridge, in [0, {length:g}] m, got {s.x:g}",
+                f"must be on the bridge, in [{extent.x_min:g}, {extent.x_max:g}] m, got {s.x:g}",
             )
         if s.name in names:
             raise doc.error(("output", "sensors", j, "name"), f"duplicate sensor name {s.name!r}")
@@ -239,13 +238,14 @@ def prepare(case: Case, *, seed=None) -> Prepared:
     seed : int or numpy.random.SeedSequence, optional
         Overrides the road's seed (batch studies pass child seeds).
     """
-    from vbi.bridge import build_bridge
+    from vbi.bridge.registry import build_bridge
 
     doc = case.document
     warnings: list[str] = []
-    length = float(sum(case.bridge.spans))
-    sensors = _sensors(case, length)
-    bridge = build_bridge(case.bridge, extra_nodes=[x for _, x in sensors])
+    given = case.output.sensors
+    bridge = build_bridge(case.bridge, None if given is None else [s.x for s in given])
+    sensors = _sensors(case, bridge)
+    length = bridge.length
     models, entry_of, motions = _vehicles(case, length, warnings)
     t_end = crossing_end_time(motions, [_last_offset(m) for m in models], length)
     t_end += case.solver.free_vibration
@@ -274,7 +274,13 @@ def prepare(case: Case, *, seed=None) -> Prepared:
     ]
     try:
         contact = contact_history(
-            t, motions, [m.wheel_offset for m in models], tracks, bridge, road
+            t,
+            motions,
+            [m.wheel_offset for m in models],
+            tracks,
+            bridge,
+            road,
+            [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
         )
     except ValueError as exc:
         raise doc.error(("road",), f"the road does not cover every wheel path: {exc}") from None

@@ -13,7 +13,7 @@ import types
 from collections.abc import Callable
 
 from vbi.case import Case
-from vbi.coupling import CouplingDidNotConverge, march
+from vbi.coupling import MarchFailed, MethodNotApplicable, march, options_from
 from vbi.errors import RunError
 from vbi.prepare import Prepared, default_sensors, prepare
 from vbi.reduce import reduce_results
@@ -46,17 +46,11 @@ def simulate(
     s = case.solver
     start = time.perf_counter()
     try:
-        result = march(
-            prep.system,
-            method,
-            progress=progress,
-            tolerance=s.tolerance,
-            max_iterations=s.max_iterations,
-            relaxation=s.relaxation,
-            on_nonconvergence=s.on_nonconvergence,
-        )
-    except CouplingDidNotConverge as exc:
+        result = march(prep.system, method, progress=progress, **options_from(method, s))
+    except MarchFailed as exc:
         raise RunError(f"{case.source}: {exc}") from None
+    except MethodNotApplicable as exc:
+        raise case.document.error(exc.key_path, str(exc)) from None
     except ValueError as exc:
         raise case.document.error(("solver", "coupling"), str(exc)) from None
     return reduce_results(prep, result, method, time.perf_counter() - start)

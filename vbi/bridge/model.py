@@ -24,8 +24,9 @@ density; 20 to 200 elements per span cover the frequencies of vehicle–bridge i
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -37,10 +38,12 @@ from vbi.bridge.damping import rayleigh_coefficients
 from vbi.bridge.element import shape_functions
 from vbi.bridge.mesh import build_mesh
 from vbi.bridge.modes import Modes, natural_modes
+from vbi.bridge.protocol import ContactRows, ExportMesh, Extent, as_points
+from vbi.bridge.solvers import banded_or_dense
 from vbi.bridge.spec import POSITION_TOLERANCE, BridgeSpec
 from vbi.bridge.supports import free_dof_map, support_springs
 
-__all__ = ["QUANTITIES", "Bridge", "build_bridge"]
+__all__ = ["QUANTITIES", "Bridge", "beam_default_sensors", "build_bridge"]
 
 #: quantity -> (derivative of w, multiplied by EI?, unit)
 QUANTITIES: dict[str, tuple[int, bool, str]] = {
@@ -49,6 +52,23 @@ QUANTITIES: dict[str, tuple[int, bool, str]] = {
     "moment": (2, True, "N m"),
     "shear": (3, True, "N"),
 }
+
+
+#: quantity -> unit, as the protocol's ``Bridge.quantities``.
+_UNITS: Mapping[str, str] = MappingProxyType({q: u for q, (_, _, u) in QUANTITIES.items()})
+
+
+def beam_default_sensors(support_x: Any) -> tuple[tuple[str, tuple[float, float]], ...]:
+    """Midspan of every span and every interior support: (name, (x, 0)) in m."""
+    support_x = np.asarray(support_x, float)
+    n_spans = len(support_x) - 1
+    out = []
+    for i in range(n_spans):
+        name = "midspan" if n_spans == 1 else f"span{i + 1}-mid"
+        out.append((name, (0.5 * (support_x[i] + support_x[i + 1]), 0.0)))
+    for j in range(1, n_spans):
+        out.append((f"support{j + 1}", (float(support_x[j]), 0.0)))
+    return tuple(out)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -249,6 +269,80 @@ class Bridge:
         return np.bincount(
             dofs.ravel(), weights=(weights * forces[:, None]).ravel(), minlength=self.ndof
         )
+
+    # ------------------------------------------------------------------ protocol
+
+    @property
+    def extent(self) -> Extent:
+        """Plan extent (0, L, 0, 0) in m."""
+        return Extent(0.0, self.length, 0.0, 0.0)
+
+    @property
+    def quantities(self) -> Mapping[str, str]:
+        """quantity -> unit that :meth:`operator` offers."""
+        return _UNITS
+
+    def on_deck(self, points: Any) -> np.ndarray:
+        """Whether a wheel at each point (x, y) loads the deck: 0 <= x <= L (y ignored)."""
+        x = as_points(points)[:, 0]
+        return (x >= 0.0) & (x <= self.length)
+
+    def contact_rows(self, points: Any) -> ContactRows:
+        """Hermite rows (width 4) of w and dw/dx at points (x, y) on the deck (y ignored).
+
+        Raises
+        ------
+        ValueError
+            If a point is off the deck (beyond a 1e-9 relative round-off margin).
+        """
+        x = as_points(points)[:, 0]
+        e, xi, h = self._locate(x)
+        dofs = self._element_dofs[e]
+        restrained = dofs < 0
+        w = np.where(restrained, 0.0, shape_functions(xi, h, 0))
+        dw = np.where(restrained, 0.0, shape_functions(xi, h, 1))
+        return ContactRows(np.where(restrained, 0, dofs).astype(np.intp), w, dw)
+
+    def default_sensors(self) -> tuple[tuple[str, tuple[float, float]], ...]:
+        """Midspan of every span and every interior support: (name, (x, 0)) in m."""
+        return beam_default_sensors(self.support_x)
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """``w[i]`` / ``theta[i]`` (i = node index) of each free DOF."""
+        return self._dof_labels[0]
+
+    @property
+    def dof_units(self) -> tuple[str, ...]:
+        """``m`` / ``rad`` of each free DOF."""
+        return self._dof_labels[1]
+
+    @property
+    def _dof_labels(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        if "dof_labels" not in self._cache:
+            names, units = [""] * self.ndof, [""] * self.ndof
+            for node, (w, theta) in enumerate(np.asarray(self.dof_map, int)):
+                if w >= 0:
+                    names[w], units[w] = f"w[{node}]", "m"
+                if theta >= 0:
+                    names[theta], units[theta] = f"theta[{node}]", "rad"
+            self._cache["dof_labels"] = (tuple(names), tuple(units))
+        return self._cache["dof_labels"]
+
+    def export_mesh(self) -> ExportMesh:
+        """Nodes at (x_i, 0, 0), line cells between them, deflection read from the w DOFs."""
+        n = self.node_x.size
+        points = np.zeros((n, 3))
+        points[:, 0] = self.node_x
+        lines = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)
+        w = np.asarray(self.dof_map)[:, 0]
+        free = np.flatnonzero(w >= 0)
+        deflection = sp.csr_matrix((np.ones(free.size), (free, w[free])), shape=(n, self.ndof))
+        return ExportMesh(points, (("line", lines),), deflection)
+
+    def effective_solver(self, Khat: sp.spmatrix):
+        """Dense K̂⁻¹ up to ``DENSE_LIMIT`` DOFs, banded Cholesky above (K̂ has K's band)."""
+        return banded_or_dense(Khat, self.half_bandwidth)
 
     # ------------------------------------------------------------------ solutions
 

@@ -1,7 +1,8 @@
 """Coupling methods: march a vehicle–bridge system in time.
 
-A registry maps each method's name to its implementation; every method takes a
-:class:`~vbi.coupling.system.CoupledSystem` and returns a :class:`~vbi.coupling.march.March`.
+A registry maps each method's name to its class (a :class:`~vbi.coupling.method.CouplingMethod`);
+every method takes a :class:`~vbi.coupling.system.CoupledSystem`, its own declared options,
+and returns a :class:`~vbi.coupling.march.March`.
 
 =====================  ==========================================================
 ``lagrange``           contact forces as Lagrange multipliers; factor once (default)
@@ -11,49 +12,99 @@ A registry maps each method's name to its implementation; every method takes a
                        the contact-force histories stop changing (Aitken)
 ``moving-force``       no interaction: the vehicles on the rigid road load the bridge
 =====================  ==========================================================
+
+A new method subclasses :class:`CouplingMethod` and is added to :data:`METHODS`; nothing else
+needs to change.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Mapping
+from typing import Any
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
-from vbi.coupling.coupled import march_coupled
-from vbi.coupling.history import march_history
-from vbi.coupling.iterative import CouplingDidNotConverge, march_iterative
-from vbi.coupling.lagrange import march_lagrange
+from vbi.coupling.coupled import CoupledMethod
+from vbi.coupling.errors import (
+    CouplingDidNotConverge,
+    MarchFailed,
+    MethodNotApplicable,
+    MethodOptionError,
+)
+from vbi.coupling.history import HistoryMethod
+from vbi.coupling.iterative import IterativeMethod
+from vbi.coupling.lagrange import LagrangeMethod
 from vbi.coupling.march import March
-from vbi.coupling.moving_force import march_moving_force
+from vbi.coupling.method import CouplingMethod, Option, Work
+from vbi.coupling.moving_force import MovingForceMethod
 from vbi.coupling.system import CoupledSystem, assemble_system
 
 __all__ = [
     "METHODS",
     "CoupledSystem",
     "CouplingDidNotConverge",
+    "CouplingMethod",
     "March",
+    "MarchFailed",
+    "MethodNotApplicable",
+    "MethodOptionError",
+    "Option",
+    "Work",
     "assemble_system",
     "march",
+    "method_options",
+    "options_from",
 ]
 
 #: Coupling methods by name.
-METHODS: dict[str, Callable[..., March]] = {
-    "lagrange": march_lagrange,
-    "iterative": march_iterative,
-    "coupled": march_coupled,
-    "iterative-history": march_history,
-    "moving-force": march_moving_force,
+METHODS: dict[str, type[CouplingMethod]] = {
+    "lagrange": LagrangeMethod,
+    "iterative": IterativeMethod,
+    "coupled": CoupledMethod,
+    "iterative-history": HistoryMethod,
+    "moving-force": MovingForceMethod,
 }
 
 
-def march(system: CoupledSystem, method: str = "lagrange", progress=None, **options) -> March:
-    """March ``system`` with the coupling ``method`` (a key of :data:`METHODS`)."""
+def _method(name: str) -> type[CouplingMethod]:
     try:
-        impl = METHODS[method]
+        return METHODS[name]
     except KeyError:
-        raise ValueError(
-            f"unknown coupling method {method!r}; known: {', '.join(METHODS)}"
-        ) from None
+        raise ValueError(f"unknown coupling method {name!r}; known: {', '.join(METHODS)}") from None
+
+
+def method_options(method: str) -> tuple[str, ...]:
+    """Names of the options ``method`` takes (``()`` for lagrange, coupled, moving-force)."""
+    return _method(method).option_names()
+
+
+def options_from(method: str, solver: Any) -> dict[str, Any]:
+    """The options of ``method`` read from a case's solver spec (attributes or a mapping)."""
+    names = method_options(method)
+    if isinstance(solver, Mapping):
+        return {k: solver[k] for k in names if k in solver}
+    return {k: getattr(solver, k) for k in names if hasattr(solver, k)}
+
+
+def march(system: CoupledSystem, method: str = "lagrange", progress=None, **options) -> March:
+    """March ``system`` with the coupling ``method`` (a key of :data:`METHODS`).
+
+    Raises
+    ------
+    ValueError
+        An unknown method.
+    MethodOptionError
+        An option the method does not take (named, with those it takes).
+    MethodNotApplicable
+        The method cannot run this system (carries the case key path to blame).
+    MarchFailed
+        A numerical failure (a singular or indefinite matrix; :class:`CouplingDidNotConverge`).
+    """
+    impl = _method(method)(system, progress=progress, **options)
     # The per-step work is small matrix products: BLAS threads only contend for them.
     with threadpool_limits(limits=1, user_api="blas"):
-        return impl(system, progress=progress, **options)
+        try:
+            return impl.run()
+        except np.linalg.LinAlgError as exc:
+            raise MarchFailed(f"coupling {method!r} failed numerically: {exc}") from exc

@@ -18,11 +18,11 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from vbi.coupling.initial import initial_state
-from vbi.coupling.march import March, new_history
+from vbi.coupling.errors import MethodNotApplicable
+from vbi.coupling.method import CouplingMethod
 from vbi.coupling.system import CoupledSystem
 
-__all__ = ["march_coupled"]
+__all__ = ["CoupledMethod"]
 
 
 def _wheel_rows(system: CoupledSystem):
@@ -38,11 +38,12 @@ def _contact_matrices(system: CoupledSystem, k: int, rows):
     c = system.contact
     n = system.n
     tyre, vr, vcol, vval = rows
-    m = len(tyre)
-    br = np.concatenate([np.repeat(np.arange(m), 4), vr])
+    m, width = len(tyre), c.width
+    br = np.concatenate([np.repeat(np.arange(m), width), vr])
     bc = np.concatenate([c.dofs[k, tyre].ravel(), vcol])
     B = sp.csr_matrix((np.concatenate([c.w[k, tyre].ravel(), vval]), (br, bc)), shape=(m, n))
-    Cr = sp.csr_matrix((c.dw[k, tyre].ravel(), (br[: 4 * m], bc[: 4 * m])), shape=(m, n))
+    nr = width * m
+    Cr = sp.csr_matrix((c.dw[k, tyre].ravel(), (br[:nr], bc[:nr])), shape=(m, n))
     kt, ct, xd = system.kt[tyre], system.ct[tyre], c.velocity[k, tyre]
     Bt = B.T.tocsr()
     Kc = Bt @ (sp.diags(kt) @ B + sp.diags(ct * xd) @ Cr)
@@ -56,46 +57,48 @@ def _contact_matrices(system: CoupledSystem, k: int, rows):
     return Kc, Cc, F
 
 
-def march_coupled(system: CoupledSystem, progress=None, **_options) -> March:
-    """March ``system`` re-assembling and re-factoring the coupled matrices every step."""
-    if (system.kind == CoupledSystem.RIGID).any():
-        raise ValueError(
-            "coupling 'coupled' needs a tyre at every wheel; a moving mass has "
-            "none (use coupling: lagrange)"
-        )
-    nm = system.newmark
-    c = system.contact
-    nb, n = system.nb, system.n
-    n_t = len(c.t)
-    M = sp.block_diag([system.Mb, sp.csr_matrix(system.Mv)], format="csr")
-    C0 = sp.block_diag([system.Cb, sp.csr_matrix(system.Cv)], format="csr")
-    K0 = sp.block_diag([system.Kb, sp.csr_matrix(system.Kv)], format="csr")
-    F0 = np.concatenate([np.zeros(nb), system.gravity])
-    q0, qd0, qdd0, lam0 = initial_state(system)
-    state, lam_hist = new_history(n_t, n, system.n_wheels, q0, qd0, qdd0, lam0)
-    factorizations = 0
-    rows = _wheel_rows(system)
-    every = max(1, (n_t - 1) // 100)
-    for k in range(1, n_t):
-        Kc, Cc, Fc = _contact_matrices(system, k, rows)
-        K = K0 + Kc
-        C = C0 + Cc
-        khat = (K + nm.a0 * M + nm.a1 * C).tocsc()
-        q, qd, qdd = state[k - 1]
-        rhs = (
-            F0
-            + Fc
-            + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
-            + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
-        )
-        q1 = spla.splu(khat).solve(rhs)
-        factorizations += 1
-        acc = nm.a0 * (q1 - q) - nm.a2 * qd - nm.a3 * qdd
-        vel = qd + nm.dt * ((1 - nm.gamma) * qdd + nm.gamma * acc)
-        state[k] = (q1, vel, acc)
-        lam_hist[k] = system.contact_force(q1, vel, k)
-        if progress is not None and k % every == 0:
-            progress(k, n_t - 1)
-    if progress is not None:
-        progress(n_t - 1, n_t - 1)
-    return March("coupled", c.t, state, lam_hist, factorizations=factorizations)
+class CoupledMethod(CouplingMethod):
+    """Re-assemble and re-factor (sparse LU) the coupled matrices every step."""
+
+    name = "coupled"
+
+    def check_applicable(self) -> None:
+        if (self.system.kind == CoupledSystem.RIGID).any():
+            raise MethodNotApplicable(
+                "coupling 'coupled' needs a tyre at every wheel; a moving mass has "
+                "none (use coupling: lagrange)"
+            )
+
+    def march(self) -> None:
+        system = self.system
+        nm = system.newmark
+        c = system.contact
+        nb = system.nb
+        n_t = len(c.t)
+        M = sp.block_diag([system.Mb, sp.csr_matrix(system.Mv)], format="csr")
+        C0 = sp.block_diag([system.Cb, sp.csr_matrix(system.Cv)], format="csr")
+        K0 = sp.block_diag([system.Kb, sp.csr_matrix(system.Kv)], format="csr")
+        F0 = np.concatenate([np.zeros(nb), system.gravity])
+        state, lam_hist = self.state, self.contact_force
+        rows = _wheel_rows(system)
+        for k in range(1, n_t):
+            Kc, Cc, Fc = _contact_matrices(system, k, rows)
+            K = K0 + Kc
+            C = C0 + Cc
+            khat = (K + nm.a0 * M + nm.a1 * C).tocsc()
+            q, qd, qdd = state[k - 1]
+            rhs = (
+                F0
+                + Fc
+                + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
+                + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
+            )
+            lu = spla.splu(khat)
+            self.work.factorizations += 1
+            q1 = lu.solve(rhs)
+            self.work.solves += 1
+            acc = nm.a0 * (q1 - q) - nm.a2 * qd - nm.a3 * qdd
+            vel = qd + nm.dt * ((1 - nm.gamma) * qdd + nm.gamma * acc)
+            state[k] = (q1, vel, acc)
+            lam_hist[k] = system.contact_force(q1, vel, k)
+            self.step_done(k)

@@ -33,14 +33,14 @@ from collections.abc import Callable
 import numpy as np
 import scipy.sparse as sp
 
-from vbi.coupling.initial import initial_state
-from vbi.coupling.iterative import CouplingDidNotConverge, _vehicle_kkt_inverse
-from vbi.coupling.linear import DenseBridgeSolver, bridge_solver
-from vbi.coupling.march import March
+from vbi.coupling.effective import EffectiveMatrices, effective_matrices, vehicle_kkt_inverse
+from vbi.coupling.errors import CouplingDidNotConverge, MethodNotApplicable
+from vbi.coupling.iterative import ITERATION_OPTIONS
+from vbi.coupling.method import CouplingMethod, Work
 from vbi.coupling.system import CoupledSystem
 from vbi.integrate import NewmarkCoefficients
 
-__all__ = ["BridgeAlone", "VehiclesAlone", "contact_points", "march_history", "newmark_march"]
+__all__ = ["BridgeAlone", "HistoryMethod", "VehiclesAlone", "contact_points", "newmark_march"]
 
 #: Up to this many DOFs a step is one product with the (3n, 3n) state map; above, one
 #: (n, 3n) product and the Newmark updates (fewer flops, a few more numpy calls).
@@ -120,7 +120,7 @@ def contact_points(
     if u is None:
         return c.road.copy(), c.road_rate.copy()
     k = np.arange(len(c.t))[:, None, None]
-    under = u[k, c.dofs]  # (n_t, n_wheels, 4)
+    under = u[k, c.dofs]  # (n_t, n_wheels, width)
     s = (c.w * under).sum(2) + c.road
     sd = (c.w * ud[k, c.dofs]).sum(2) + c.velocity * (c.dw * under).sum(2) + c.road_rate
     return s, sd
@@ -129,17 +129,18 @@ def contact_points(
 class VehiclesAlone:
     """Every vehicle on its grounded tyres, marched alone over prescribed contact points.
 
-    The effective matrix (with the rigid contacts' constraints) is inverted once.
+    The effective matrix (with the rigid contacts' constraints) is inverted once; its
+    factorisation is counted in ``factorizations`` (``solves`` stays 0: marches are products).
     """
 
-    def __init__(self, system: CoupledSystem):
-        nm = system.newmark
+    def __init__(self, system: CoupledSystem, effective: EffectiveMatrices | None = None):
+        eff = effective_matrices(system) if effective is None else effective
         self.system = system
-        self.kkt_inverse, _ = _vehicle_kkt_inverse(system)
-        Mv, Cv = system.Mv, system.Cv_tyres
-        P = np.hstack([nm.a0 * Mv + nm.a1 * Cv, nm.a2 * Mv + nm.a4 * Cv, nm.a3 * Mv + nm.a5 * Cv])
-        self.R = self.kkt_inverse[:, : system.nv] @ P  # (nv + n_rigid, 3 nv)
-        self.factorizations = int(self.kkt_inverse.size > 0)
+        work = Work()
+        self.kkt_inverse, _ = vehicle_kkt_inverse(system, eff, work)
+        self.R = self.kkt_inverse[:, : system.nv] @ np.hstack(eff.P_v_tyres)  # (nv + n_r, 3 nv)
+        self.factorizations = work.factorizations
+        self.solves = 0
 
     def march(
         self, start: np.ndarray, s: np.ndarray, sd: np.ndarray
@@ -173,22 +174,24 @@ class VehiclesAlone:
 
 
 class BridgeAlone:
-    """The bridge marched alone under prescribed contact forces (K̂ factored once)."""
+    """The bridge marched alone under prescribed contact forces (K̂ factored once).
 
-    def __init__(self, system: CoupledSystem):
-        nm = system.newmark
+    ``solver`` is the bridge model's strategy (``system.effective_solver``); it counts its own
+    factorisations and solves.
+    """
+
+    def __init__(self, system: CoupledSystem, effective: EffectiveMatrices | None = None):
+        eff = effective_matrices(system) if effective is None else effective
         self.system = system
-        Mb, Cb, Kb = system.Mb, system.Cb, system.Kb
-        self.solver = bridge_solver((Kb + nm.a0 * Mb + nm.a1 * Cb).tocsc(), system.half_bandwidth)
-        self.P = [
-            (nm.a0 * Mb + nm.a1 * Cb).tocsr(),
-            (nm.a2 * Mb + nm.a4 * Cb).tocsr(),
-            (nm.a3 * Mb + nm.a5 * Cb).tocsr(),
-        ]
+        self.solver = system.effective_solver(eff.Khat_b)
+        self.P = list(eff.P_b)
         self.R = None
-        if isinstance(self.solver, DenseBridgeSolver):
+        if self.solver.predicts_by_inverse:
             self.R = self.solver.inverse @ sp.hstack(self.P).toarray()  # (nb, 3 nb)
-        self.factorizations = self.solver.factorizations
+
+    @property
+    def factorizations(self) -> int:
+        return self.solver.factorizations
 
     def _free(self, prev: np.ndarray) -> np.ndarray:
         P = self.P
@@ -218,84 +221,68 @@ def _aitken(omega: float, res: np.ndarray, res_old: np.ndarray | None) -> float:
     return -omega * float(np.vdot(res_old, dres)) / denom if denom > 0 else omega
 
 
-def march_history(
-    system: CoupledSystem,
-    progress=None,
-    *,
-    tolerance: float = 1e-8,
-    max_iterations: int = 100,
-    relaxation: float = 1.0,
-    on_nonconvergence: str = "fail",
-    **_options,
-) -> March:
-    """March ``system`` by whole-history iteration (sweeps over the whole crossing).
+class HistoryMethod(CouplingMethod):
+    """Whole-history iteration: sweeps over the whole crossing (see the module docstring).
 
-    Parameters
-    ----------
-    tolerance : float
-        Largest change of the contact-force history between sweeps, relative to its peak.
-    max_iterations : int
-        Sweeps allowed.
-    relaxation : float
-        Relaxation factor of the first update (Aitken adapts it).
-    on_nonconvergence : {"fail", "warn"}
-        Raise :class:`CouplingDidNotConverge`, or keep the last sweep with a warning.
-    progress : callable, optional
-        ``progress(steps_done, n_steps)``, called after the last sweep.
-
-    Returns
-    -------
-    March
-        ``stats["sweeps"]`` holds the number of sweeps, ``iterations`` is None.
+    Options are those of the iterative method (:data:`~vbi.coupling.iterative.ITERATION_OPTIONS`),
+    counted in sweeps: ``tolerance`` (largest change of the contact-force history between
+    sweeps, relative to its peak), ``max_iterations`` (sweeps allowed), ``relaxation`` (factor of
+    the first update; Aitken adapts it), ``on_nonconvergence`` ("fail" raises
+    :class:`CouplingDidNotConverge`, "warn" keeps the last sweep with a warning). ``sweeps``
+    holds the number of sweeps; the per-step ``iterations`` are None.
     """
-    if (system.kind == CoupledSystem.RIGID).any():
-        raise ValueError(
-            "coupling 'iterative-history' needs a tyre at every wheel: the force of a "
-            "moving mass follows the bridge's acceleration, and whole-history sweeps "
-            "diverge on it (use coupling: lagrange or iterative)"
-        )
-    nb = system.nb
-    q0, qd0, qdd0, lam0 = initial_state(system)
-    start = np.stack([q0, qd0, qdd0])
-    vehicles, bridge = VehiclesAlone(system), BridgeAlone(system)
-    z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None))
-    lam[0] = lam0
-    omega, res_old, converged, sweeps, change = relaxation, None, False, 0, float("nan")
-    for sweeps in range(1, max_iterations + 1):  # noqa: B007  (used after the loop)
-        u = bridge.march(start[:, :nb], lam)
-        z, new = vehicles.march(start[:, nb:], *contact_points(system, u[:, 0], u[:, 1]))
-        new[0] = lam0
-        res = new - lam
-        change = float(np.abs(res).max(initial=0.0))
-        if change <= tolerance * max(float(np.abs(new).max(initial=0.0)), 1.0):
-            lam, converged = new, True
-            break
-        if not np.isfinite(change):
-            break
-        omega = _aitken(omega, res, res_old)
-        lam, res_old = lam + omega * res, res
-    stats: dict = {"sweeps": sweeps, "bridge_solver": _solver_name(bridge)}
-    if not converged:
-        message = (
-            f"iterative-history coupling did not converge to {tolerance:g} in {sweeps} sweeps "
-            f"(last change {change:.3g} N); it needs tyres soft enough to filter the bridge's "
-            "fast response; loosen solver.tolerance, raise solver.max_iterations, or use "
-            "coupling: lagrange"
-        )
-        if on_nonconvergence == "fail":
-            raise CouplingDidNotConverge(message)
-        stats["warnings"] = [message]
-    if progress is not None:
-        progress(system.n_steps, system.n_steps)
-    return March(
-        "iterative-history",
-        system.contact.t,
-        np.concatenate([u, z], axis=2),
-        lam,
-        factorizations=bridge.factorizations + vehicles.factorizations,
-        stats=stats,
-    )
 
+    name = "iterative-history"
+    options = ITERATION_OPTIONS
 
-def _solver_name(bridge: BridgeAlone) -> str:
-    return "dense" if bridge.R is not None else "banded"
+    def check_applicable(self) -> None:
+        if (self.system.kind == CoupledSystem.RIGID).any():
+            raise MethodNotApplicable(
+                "coupling 'iterative-history' needs a tyre at every wheel: the force of a "
+                "moving mass follows the bridge's acceleration, and whole-history sweeps "
+                "diverge on it (use coupling: lagrange or iterative)"
+            )
+
+    def march(self) -> None:
+        system = self.system
+        tolerance = self.opts["tolerance"]
+        max_iterations = self.opts["max_iterations"]
+        nb = system.nb
+        start, lam0 = self.start, self.lam0
+        eff = effective_matrices(system)
+        vehicles = self.track(VehiclesAlone(system, eff))
+        bridge = BridgeAlone(system, eff)
+        self.track(bridge.solver)
+        z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None))
+        lam[0] = lam0
+        omega, res_old, converged = self.opts["relaxation"], None, False
+        sweeps, change = 0, float("nan")
+        for sweeps in range(1, max_iterations + 1):  # noqa: B007  (used after the loop)
+            u = bridge.march(start[:, :nb], lam)
+            z, new = vehicles.march(start[:, nb:], *contact_points(system, u[:, 0], u[:, 1]))
+            new[0] = lam0
+            res = new - lam
+            change = float(np.abs(res).max(initial=0.0))
+            if change <= tolerance * max(float(np.abs(new).max(initial=0.0)), 1.0):
+                lam, converged = new, True
+                break
+            if not np.isfinite(change):
+                break
+            omega = _aitken(omega, res, res_old)
+            lam, res_old = lam + omega * res, res
+        self.sweeps = sweeps
+        self.work.iterations += sweeps
+        self.stats.update(sweeps=sweeps, bridge_solver=bridge.solver.name)
+        if not converged:
+            message = (
+                f"iterative-history coupling did not converge to {tolerance:g} in {sweeps} "
+                f"sweeps (last change {change:.3g} N); it needs tyres soft enough to filter the "
+                "bridge's fast response; loosen solver.tolerance, raise solver.max_iterations, "
+                "or use coupling: lagrange"
+            )
+            if self.opts["on_nonconvergence"] == "fail":
+                raise CouplingDidNotConverge(message)
+            self.warnings.append(message)
+            self.stats["warnings"] = [message]  # read by vbi.reduce until it reads warnings
+        self.state = np.concatenate([u, z], axis=2)
+        self.contact_force = lam

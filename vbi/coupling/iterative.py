@@ -17,46 +17,40 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi.coupling.initial import initial_state
-from vbi.coupling.linear import bridge_solver
-from vbi.coupling.march import March, new_history
+from vbi.coupling.effective import effective_matrices, vehicle_kkt_inverse
+from vbi.coupling.errors import CouplingDidNotConverge
+from vbi.coupling.method import CouplingMethod, Option
 from vbi.coupling.system import CoupledSystem
 
-__all__ = ["CouplingDidNotConverge", "march_iterative"]
+__all__ = ["ITERATION_OPTIONS", "CouplingDidNotConverge", "IterativeMethod"]
 
 
-class CouplingDidNotConverge(RuntimeError):
-    """The staggered iteration did not meet its tolerance within ``max_iterations``."""
+def _positive(value) -> str | None:
+    return None if value > 0 else "must be > 0"
 
 
-def _vehicle_kkt_inverse(system: CoupledSystem) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse of [[K̂_v, −G_rᵀ], [G_r, 0]] (vehicles with grounded tyres, rigid contacts)."""
-    nm = system.newmark
-    nv = system.nv
-    rigid = system.kind == CoupledSystem.RIGID
-    Gr = system.G[rigid]
-    m = Gr.shape[0]
-    K = np.zeros((nv + m, nv + m))
-    K[:nv, :nv] = system.Kv_tyres + nm.a0 * system.Mv + nm.a1 * system.Cv_tyres
-    K[:nv, nv:] = -Gr.T
-    K[nv:, :nv] = Gr
-    return (np.linalg.inv(K) if nv + m else K), Gr
+def _positive_int(value) -> str | None:
+    return None if int(value) == value and value >= 1 else "must be an integer >= 1"
 
 
-def march_iterative(
-    system: CoupledSystem,
-    progress=None,
-    *,
-    tolerance: float = 1e-8,
-    max_iterations: int = 100,
-    relaxation: float = 1.0,
-    on_nonconvergence: str = "fail",
-    **_options,
-) -> March:
-    """March ``system`` with staggered coupling iterated to ``tolerance`` in every step.
+def _fail_or_warn(value) -> str | None:
+    return None if value in ("fail", "warn") else "must be 'fail' or 'warn'"
 
-    Parameters
-    ----------
+
+#: The options of the iterative methods (iterative, iterative-history).
+ITERATION_OPTIONS = (
+    Option("tolerance", 1e-8, _positive),
+    Option("max_iterations", 100, _positive_int),
+    Option("relaxation", 1.0, _positive),
+    Option("on_nonconvergence", "fail", _fail_or_warn),
+)
+
+
+class IterativeMethod(CouplingMethod):
+    """Staggered coupling iterated to ``tolerance`` in every step (Aitken relaxation).
+
+    Options
+    -------
     tolerance : float
         Relative change of the contact forces below which a step has converged.
     max_iterations : int
@@ -66,100 +60,98 @@ def march_iterative(
     on_nonconvergence : {"fail", "warn"}
         Raise :class:`CouplingDidNotConverge`, or record the step and go on.
     """
-    nm = system.newmark
-    c = system.contact
-    nb, nv, n = system.nb, system.nv, system.n
-    n_t = len(c.t)
-    n_w = system.n_wheels
-    khat_b = (system.Kb + nm.a0 * system.Mb + nm.a1 * system.Cb).tocsc()
-    solver = bridge_solver(khat_b, system.half_bandwidth)
-    P_b = [
-        (nm.a0 * system.Mb + nm.a1 * system.Cb).tocsr(),
-        (nm.a2 * system.Mb + nm.a4 * system.Cb).tocsr(),
-        (nm.a3 * system.Mb + nm.a5 * system.Cb).tocsr(),
-    ]
-    Mv, Cvt = system.Mv, system.Cv_tyres
-    P_v = [nm.a0 * Mv + nm.a1 * Cvt, nm.a2 * Mv + nm.a4 * Cvt, nm.a3 * Mv + nm.a5 * Cvt]
-    kkt_inv, _ = _vehicle_kkt_inverse(system)
-    G = system.G
-    tyre = system.kind == CoupledSystem.TYRE
-    rigid = system.kind == CoupledSystem.RIGID
-    force = system.kind == CoupledSystem.FORCE
-    kt = np.where(tyre, system.kt, 0.0)
-    ct = np.where(tyre, system.ct, 0.0)
-    Gt_kt = G.T * kt  # (nv, n_w)
-    Gt_ct = G.T * ct
-    a0, a1 = nm.a0, nm.a1
-    HG = np.array([[-nm.a1, -nm.a4, -nm.a5], [-nm.a0, -nm.a2, -nm.a3]])
 
-    q0, qd0, qdd0, lam0 = initial_state(system)
-    state, lam_hist = new_history(n_t, n, n_w, q0, qd0, qdd0, lam0)
-    iterations = np.zeros(n_t - 1, dtype=int)
-    unconverged = 0
-    every = max(1, (n_t - 1) // 100)
-    for k in range(1, n_t):
-        prev = state[k - 1]
-        hg = HG @ prev
-        ub = solver.solve(P_b[0] @ prev[0, :nb] + P_b[1] @ prev[1, :nb] + P_b[2] @ prev[2, :nb])
-        fv = system.gravity + P_v[0] @ prev[0, nb:] + P_v[1] @ prev[1, nb:] + P_v[2] @ prev[2, nb:]
-        d, w, dw = c.dofs[k], c.w[k], c.dw[k]
-        xdot, r, rd = c.velocity[k], c.road[k], c.road_rate[k]
-        lam = 2 * lam_hist[k - 1] - lam_hist[k - 2] if k >= 2 else lam_hist[k - 1].copy()
-        lam[force] = system.fixed_load[force]
-        omega = relaxation
-        res_old = None
-        it = 0
-        for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)
-            fb = np.zeros(nb)
-            np.add.at(fb, d.ravel(), -(w * lam[:, None]).ravel())
-            u = ub + solver.solve(fb)
-            ud = a1 * u + hg[0][:nb]
-            s = (w * u[d]).sum(1) + r
-            sd = (w * ud[d]).sum(1) + xdot * (dw * u[d]).sum(1) + rd
-            rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
-            sol = kkt_inv @ rhs
-            z = sol[:nv]
-            zd = a1 * z + hg[0][nb:]
-            new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
-            new_lam[rigid] = sol[nv:]
-            new_lam[force] = system.fixed_load[force]
-            res = new_lam - lam
-            scale = max(float(np.abs(new_lam).max(initial=0.0)), 1.0)
-            if float(np.abs(res).max(initial=0.0)) <= tolerance * scale:
-                lam = new_lam
-                break
-            if res_old is not None:
-                dres = res - res_old
-                denom = float(dres @ dres)
-                if denom > 0:
-                    omega = -omega * float(res_old @ dres) / denom
-            lam = lam + omega * res
-            res_old = res
-        else:
-            unconverged += 1
-            if on_nonconvergence == "fail":
-                raise CouplingDidNotConverge(
-                    f"iterative coupling did not converge to {tolerance:g} in "
-                    f"{max_iterations} iterations at t = {c.t[k]:.6g} s (step {k}); "
-                    "loosen solver.tolerance, raise solver.max_iterations, or use "
-                    "coupling: lagrange"
-                )
-        iterations[k - 1] = it
-        new = state[k]
-        new[0, :nb], new[0, nb:] = u, z
-        new[1] = a1 * new[0] + hg[0]
-        new[2] = a0 * new[0] + hg[1]
-        lam_hist[k] = lam
-        if progress is not None and k % every == 0:
-            progress(k, n_t - 1)
-    if progress is not None:
-        progress(n_t - 1, n_t - 1)
-    return March(
-        "iterative",
-        c.t,
-        state,
-        lam_hist,
-        factorizations=solver.factorizations + 1,
-        iterations=iterations,
-        stats={"unconverged_steps": unconverged},
-    )
+    name = "iterative"
+    options = ITERATION_OPTIONS
+
+    def march(self) -> None:
+        system = self.system
+        tolerance = self.opts["tolerance"]
+        max_iterations = self.opts["max_iterations"]
+        relaxation = self.opts["relaxation"]
+        on_nonconvergence = self.opts["on_nonconvergence"]
+        nm = system.newmark
+        c = system.contact
+        nb, nv = system.nb, system.nv
+        n_t = len(c.t)
+        eff = effective_matrices(system)
+        solver = self.track(system.effective_solver(eff.Khat_b))
+        P_b, P_v = eff.P_b, eff.P_v_tyres
+        kkt_inv, _ = vehicle_kkt_inverse(system, eff, self.work)
+        G = system.G
+        tyre = system.kind == CoupledSystem.TYRE
+        rigid = system.kind == CoupledSystem.RIGID
+        force = system.kind == CoupledSystem.FORCE
+        kt = np.where(tyre, system.kt, 0.0)
+        ct = np.where(tyre, system.ct, 0.0)
+        Gt_kt = G.T * kt  # (nv, n_w)
+        Gt_ct = G.T * ct
+        a0, a1 = nm.a0, nm.a1
+        HG = eff.HG
+        state, lam_hist = self.state, self.contact_force
+        iterations = np.zeros(n_t - 1, dtype=int)
+        unconverged = 0
+        for k in range(1, n_t):
+            prev = state[k - 1]
+            hg = HG @ prev
+            ub = solver.solve(P_b[0] @ prev[0, :nb] + P_b[1] @ prev[1, :nb] + P_b[2] @ prev[2, :nb])
+            fv = (
+                system.gravity
+                + P_v[0] @ prev[0, nb:]
+                + P_v[1] @ prev[1, nb:]
+                + P_v[2] @ prev[2, nb:]
+            )
+            d, w, dw = c.dofs[k], c.w[k], c.dw[k]
+            xdot, r, rd = c.velocity[k], c.road[k], c.road_rate[k]
+            lam = 2 * lam_hist[k - 1] - lam_hist[k - 2] if k >= 2 else lam_hist[k - 1].copy()
+            lam[force] = system.fixed_load[force]
+            omega = relaxation
+            res_old = None
+            it = 0
+            for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)
+                fb = np.zeros(nb)
+                np.add.at(fb, d.ravel(), -(w * lam[:, None]).ravel())
+                u = ub + solver.solve(fb)
+                ud = a1 * u + hg[0][:nb]
+                s = (w * u[d]).sum(1) + r
+                sd = (w * ud[d]).sum(1) + xdot * (dw * u[d]).sum(1) + rd
+                rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
+                sol = kkt_inv @ rhs
+                z = sol[:nv]
+                zd = a1 * z + hg[0][nb:]
+                new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
+                new_lam[rigid] = sol[nv:]
+                new_lam[force] = system.fixed_load[force]
+                res = new_lam - lam
+                scale = max(float(np.abs(new_lam).max(initial=0.0)), 1.0)
+                if float(np.abs(res).max(initial=0.0)) <= tolerance * scale:
+                    lam = new_lam
+                    break
+                if res_old is not None:
+                    dres = res - res_old
+                    denom = float(dres @ dres)
+                    if denom > 0:
+                        omega = -omega * float(res_old @ dres) / denom
+                lam = lam + omega * res
+                res_old = res
+            else:
+                unconverged += 1
+                if on_nonconvergence == "fail":
+                    raise CouplingDidNotConverge(
+                        f"iterative coupling did not converge to {tolerance:g} in "
+                        f"{max_iterations} iterations at t = {c.t[k]:.6g} s (step {k}); "
+                        "loosen solver.tolerance, raise solver.max_iterations, or use "
+                        "coupling: lagrange"
+                    )
+            iterations[k - 1] = it
+            new = state[k]
+            new[0, :nb], new[0, nb:] = u, z
+            new[1] = a1 * new[0] + hg[0]
+            new[2] = a0 * new[0] + hg[1]
+            lam_hist[k] = lam
+            self.step_done(k)
+        self.step_iterations = iterations
+        self.work.iterations += int(iterations.sum())
+        self.stats["unconverged_steps"] = unconverged
+        if unconverged:
+            self.warnings.append(f"iterative coupling did not converge in {unconverged} step(s)")

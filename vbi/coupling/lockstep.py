@@ -7,7 +7,8 @@ of them together: every array gains a leading run axis, the bridge's K̂⁻¹ is
 and each step is a fixed number of numpy calls whatever B is, so that the cost per run and
 step is arithmetic, not Python overhead.
 
-The algebra is that of :func:`vbi.coupling.lagrange.march_lagrange` (dense bridge solver):
+The algebra is that of the ``lagrange`` method (:mod:`vbi.coupling.lagrange`, dense bridge
+solver; its constant operators come from :func:`vbi.coupling.effective.lagrange_operators`):
 per step and run, ``q̄ = R [q, q̇, q̈] + c``, the wheels' rows ``Yᵀ = N K̂⁻¹`` by gathering rows of
 K̂⁻¹ (symmetric), the small system ``(diag(1/D) + b K̂⁻¹ Bᵀ) λ = b q̄ + e + ρ B h`` solved for all
 runs by one batched LAPACK call, then the back-substitution. Runs of different duration are
@@ -23,13 +24,16 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from vbi.bridge import solvers
+from vbi.bridge.solvers import DenseBridgeSolver
+from vbi.coupling.effective import effective_matrices, lagrange_operators
 from vbi.coupling.initial import initial_state
-from vbi.coupling.lagrange import lagrange_operators
-from vbi.coupling.linear import DENSE_LIMIT, DenseBridgeSolver
 from vbi.coupling.march import March
+from vbi.coupling.method import Work
 from vbi.coupling.system import CoupledSystem
 
-__all__ = ["CHUNK", "can_lockstep", "march_lockstep", "system_fingerprint"]
+__all__ = ["CHUNK", "Work", "can_lockstep", "march_lockstep", "system_fingerprint"]
+
 
 #: Steps whose contact data are stacked at a time (bounds the working memory).
 CHUNK = 64
@@ -46,7 +50,9 @@ def system_fingerprint(system: CoupledSystem) -> str:
     """A digest of everything but the contact history: equal digests can march in lockstep."""
     h = hashlib.blake2b(digest_size=16)
     nm = system.newmark
-    h.update(np.array([nm.dt, nm.gamma, nm.beta, system.half_bandwidth], float).tobytes())
+    h.update(np.array([nm.dt, nm.gamma, nm.beta], float).tobytes())
+    solver = system.effective_solver  # the model's strategy: one kind of bridge per group
+    h.update(getattr(solver, "__qualname__", type(solver).__qualname__).encode())
     for m in (system.Mb, system.Cb, system.Kb):
         m = m.tocsc()
         m.sort_indices()
@@ -71,7 +77,7 @@ def system_fingerprint(system: CoupledSystem) -> str:
 
 def can_lockstep(system: CoupledSystem) -> bool:
     """Whether ``system`` suits lockstep marching (a dense bridge solver, at least one wheel)."""
-    return system.nb <= DENSE_LIMIT and system.n_wheels > 0
+    return system.nb <= solvers.DENSE_LIMIT and system.n_wheels > 0
 
 
 class _Shared:
@@ -80,8 +86,12 @@ class _Shared:
 
     def __init__(self, system: CoupledSystem):
         nm = system.newmark
-        Mb, Cb, Kb = system.Mb, system.Cb, system.Kb
-        ops = lagrange_operators(system, DenseBridgeSolver((Kb + nm.a0 * Mb + nm.a1 * Cb).tocsc()))
+        eff = effective_matrices(system)
+        self.work = Work()
+        solver = DenseBridgeSolver(eff.Khat_b)
+        ops = lagrange_operators(system, solver, work=self.work, effective=eff)
+        self.work.factorizations += solver.factorizations
+        self.work.solves += solver.solves
         self.inverse = ops.solver.inverse
         self.RT = np.ascontiguousarray(ops.R.T)
         self.const = ops.const
@@ -94,7 +104,7 @@ class _Shared:
         self.keep = ops.keep[:, 0]
         self.eye_force = ops.eye_force
         self.load_force = ops.load_force
-        self.factorizations = ops.solver.factorizations + 1
+        self.factorizations = self.work.factorizations
 
 
 def _check_shared(systems: Sequence[CoupledSystem]) -> None:
@@ -109,7 +119,7 @@ def _check_shared(systems: Sequence[CoupledSystem]) -> None:
             )
     if not can_lockstep(systems[0]):
         raise ValueError(
-            f"lockstep marching needs a dense bridge solver (<= {DENSE_LIMIT} DOFs) and at "
+            f"lockstep marching needs a dense bridge solver (<= {solvers.DENSE_LIMIT} DOFs) and at "
             f"least one wheel; got {systems[0].nb} DOFs, {systems[0].n_wheels} wheels"
         )
 
@@ -120,10 +130,11 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
     """
     m, B = hi - lo, len(systems)
     n_w, nb, n = systems[0].n_wheels, systems[0].nb, systems[0].n
+    width = systems[0].contact.width
     rho = sh.rho
-    dofs = np.zeros((m, B, n_w, 4), dtype=np.intp)
-    w = np.zeros((m, B, n_w, 4))
-    bw = np.zeros((m, B, n_w, 4))
+    dofs = np.zeros((m, B, n_w, width), dtype=np.intp)
+    w = np.zeros((m, B, n_w, width))
+    bw = np.zeros((m, B, n_w, width))
     e = np.empty((m, B, n_w))
     for b, (s, (road, b_rows)) in enumerate(zip(systems, roads, strict=True)):
         c = s.contact
@@ -135,10 +146,10 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
             bw[:k, b] = b_rows[lo:top]
             e[:k, b] = road[lo:top]
         e[k:, b] = road[-1]
-    # b K̂⁻¹ Bᵀ from the 4 n_w x 4 n_w entries of K̂⁻¹ (symmetric) at the wheels' DOFs
-    flat = dofs.reshape(m, B, 4 * n_w)
+    # b K̂⁻¹ Bᵀ from the (width n_w)² entries of K̂⁻¹ (symmetric) at the wheels' DOFs
+    flat = dofs.reshape(m, B, width * n_w)
     a = sh.inverse.take((flat * nb)[..., :, None] + flat[..., None, :])
-    a = a.reshape(m, B, n_w, 4, n_w, 4)
+    a = a.reshape(m, B, n_w, width, n_w, width)
     S = np.einsum("mbij,mbijlk,mblk->mbil", bw, a, w, optimize=_PATH)
     S += sh.s_const
     if sh.any_force:
@@ -174,7 +185,7 @@ def march_lockstep(
     *,
     on_chunk: ChunkSink | None = None,
     chunk: int = CHUNK,
-) -> list[March] | None:
+) -> list[March] | Work:
     """March B systems that share their constant blocks, in lockstep.
 
     Parameters
@@ -185,15 +196,16 @@ def march_lockstep(
         ``on_chunk(lo, states, forces)`` receives the histories chunk by chunk (states
         (m, B, 3, n) of q, q̇, q̈; contact forces (m, B, n_wheels) in N, compression
         positive) so that the caller can reduce them without keeping them; rows past a
-        run's own length are padding. With it, nothing is returned.
+        run's own length are padding. With it, only the work counters are returned.
     chunk : int
         Steps per chunk.
 
     Returns
     -------
-    list of March or None
+    list of March or Work
         Without ``on_chunk``: one :class:`March` per system, cut to its own length, equal to
-        :func:`vbi.coupling.lagrange.march_lagrange` of that system to round-off.
+        the ``lagrange`` march of that system to round-off. With it: the :class:`Work`
+        (factorisations, solves) of the whole group.
 
     Raises
     ------
@@ -243,10 +255,18 @@ def march_lockstep(
                     keep[0][b][lo:top] = buf_q[: top - lo, b]
                     keep[1][b][lo:top] = buf_f[: top - lo, b]
     if keep is None:
-        return None
+        return Work(sh.work.factorizations, sh.work.solves)
     stats = {"bridge_solver": "dense", "lockstep": B}
     return [
-        March("lagrange", s.contact.t, q, f, factorizations=sh.factorizations, stats=dict(stats))
+        March(
+            "lagrange",
+            s.contact.t,
+            q,
+            f,
+            factorizations=sh.factorizations,
+            stats=dict(stats),
+            solves=sh.work.solves,
+        )
         for s, q, f in zip(systems, keep[0], keep[1], strict=True)
     ]
 

@@ -29,7 +29,14 @@ class March:
     iterations : ndarray of int (n_steps,) or None
         Coupling iterations per step (iterative methods), or None.
     stats : dict
-        Method-specific counters.
+        What results record as ``march_<key>``: ``bridge_solver``, ``sweeps``,
+        ``unconverged_steps``, ``lockstep`` (as the method has them).
+    solves : int
+        Linear solves performed (calls of a factor).
+    warnings : tuple of str
+        The method's own warnings (e.g. steps or sweeps that did not converge).
+    sweeps : int or None
+        Whole-history sweeps (iterative-history), else None.
     """
 
     method: str
@@ -39,6 +46,9 @@ class March:
     factorizations: int
     iterations: np.ndarray | None = None
     stats: dict = field(default_factory=dict)
+    solves: int = 0
+    warnings: tuple[str, ...] = ()
+    sweeps: int | None = None
 
     @property
     def q(self) -> np.ndarray:

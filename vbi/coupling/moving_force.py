@@ -13,42 +13,31 @@ from __future__ import annotations
 
 import numpy as np
 
+from vbi.coupling.effective import effective_matrices
 from vbi.coupling.history import BridgeAlone, VehiclesAlone, contact_points
-from vbi.coupling.initial import initial_state
-from vbi.coupling.march import March
-from vbi.coupling.system import CoupledSystem
+from vbi.coupling.method import CouplingMethod
 
-__all__ = ["march_moving_force"]
+__all__ = ["MovingForceMethod"]
 
 
-def march_moving_force(system: CoupledSystem, progress=None, **_options) -> March:
-    """March the vehicles on the rigid road, then the bridge under their contact forces.
+class MovingForceMethod(CouplingMethod):
+    """The vehicles on the rigid road, then the bridge under their contact forces.
 
-    Parameters
-    ----------
-    system : CoupledSystem
-    progress : callable, optional
-        ``progress(steps_done, n_steps)``, called at the end.
-
-    Returns
-    -------
-    March
-        Contact forces (N, compression positive) of the vehicles on the rigid road.
+    The contact forces (N, compression positive) are those of the vehicles on the rigid road.
     """
-    nb = system.nb
-    q0, qd0, qdd0, lam0 = initial_state(system)
-    start = np.stack([q0, qd0, qdd0])
-    vehicles, bridge = VehiclesAlone(system), BridgeAlone(system)
-    z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None))
-    lam[0] = lam0
-    u = bridge.march(start[:, :nb], lam)
-    if progress is not None:
-        progress(system.n_steps, system.n_steps)
-    return March(
-        "moving-force",
-        system.contact.t,
-        np.concatenate([u, z], axis=2),
-        lam,
-        factorizations=bridge.factorizations + vehicles.factorizations,
-        stats={"bridge_solver": "dense" if bridge.R is not None else "banded"},
-    )
+
+    name = "moving-force"
+
+    def march(self) -> None:
+        system = self.system
+        nb = system.nb
+        eff = effective_matrices(system)
+        vehicles = self.track(VehiclesAlone(system, eff))
+        bridge = BridgeAlone(system, eff)
+        self.track(bridge.solver)
+        z, lam = vehicles.march(self.start[:, nb:], *contact_points(system, None, None))
+        lam[0] = self.lam0
+        u = bridge.march(self.start[:, :nb], lam)
+        self.stats["bridge_solver"] = bridge.solver.name
+        self.state = np.concatenate([u, z], axis=2)
+        self.contact_force = lam

@@ -15,7 +15,7 @@ force has a prescribed λ_i. The blocks below never change during a run.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,8 +36,9 @@ class CoupledSystem:
     ----------
     Mb, Cb, Kb : scipy.sparse.csc_matrix
         Bridge mass (kg), damping (N s/m), stiffness (N/m) on the free DOFs.
-    half_bandwidth : int
-        Half-bandwidth of the bridge matrices.
+    effective_solver : callable
+        ``effective_solver(Khat) -> BridgeSolver``: the bridge model's solver strategy for
+        its Newmark effective matrix (``Bridge.effective_solver``).
     Mv, Cv, Kv : ndarray (nv, nv)
         Vehicle matrices *without* the tyres (the tyres are in the contact law).
     Kv_tyres, Cv_tyres : ndarray (nv, nv)
@@ -61,7 +62,7 @@ class CoupledSystem:
     Mb: sp.csc_matrix
     Cb: sp.csc_matrix
     Kb: sp.csc_matrix
-    half_bandwidth: int
+    effective_solver: Callable
     Mv: np.ndarray
     Cv: np.ndarray
     Kv: np.ndarray
@@ -170,7 +171,7 @@ def assemble_system(
 
     Parameters
     ----------
-    bridge : vbi.bridge.Bridge
+    bridge : vbi.bridge.protocol.Bridge
     vehicles : sequence of vbi.vehicle.VehicleModel
         In the order their wheels appear in ``contact``.
     contact : ContactHistory
@@ -224,7 +225,7 @@ def assemble_system(
         Mb=sp.csc_matrix(bridge.M),
         Cb=sp.csc_matrix(bridge.C),
         Kb=sp.csc_matrix(bridge.K),
-        half_bandwidth=int(bridge.half_bandwidth),
+        effective_solver=bridge.effective_solver,
         Mv=Mv,
         Cv=_block_diag(C0_blocks, nv),
         Kv=_block_diag(K0_blocks, nv),

@@ -1,14 +1,16 @@
-"""Factor-once solvers for the bridge's Newmark effective matrix K̂ = K + a0 M + a1 C.
+"""Factor-once solvers of a bridge's Newmark effective matrix K̂ = K + a0 M + a1 C.
 
-Two strategies behind one small interface, chosen by size:
+Strategies behind the one interface :class:`vbi.bridge.protocol.BridgeSolver`:
 
 * :class:`DenseBridgeSolver` keeps K̂⁻¹ (one Cholesky factorisation, then its inverse): per
-  step everything is a gather or a small matrix product. Best for the usual meshes
-  (up to a few hundred DOFs).
+  step everything is a gather or a small matrix product (``predicts_by_inverse``). Best for the
+  usual meshes (up to a few hundred DOFs).
 * :class:`BandedBridgeSolver` keeps the banded Cholesky factor (LAPACK ``dpbtrf``) and solves
-  by ``dpbtrs`` each step: O(n · bandwidth) per solve, for large meshes.
+  by ``dpbtrs`` each step: O(n · bandwidth) per solve, for large meshes. Up to
+  :data:`INVERSE_LIMIT` DOFs it also holds K̂⁻¹ (from the same factor) for gathers.
 
-Both count their factorisations in ``factorizations``.
+Each counts its factorisations and solves where they happen. A model picks its strategy in
+``Bridge.effective_solver``; :func:`banded_or_dense` is the measured rule of banded models.
 """
 
 from __future__ import annotations
@@ -18,7 +20,14 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.linalg import lapack
 
-__all__ = ["BandedBridgeSolver", "DenseBridgeSolver", "bridge_solver", "to_banded_upper"]
+__all__ = [
+    "DENSE_LIMIT",
+    "INVERSE_LIMIT",
+    "BandedBridgeSolver",
+    "DenseBridgeSolver",
+    "banded_or_dense",
+    "to_banded_upper",
+]
 
 #: Above this many bridge DOFs the banded solver is used (measured crossover near 100
 #: elements on one BLAS thread; benchmarks/crossing.py).
@@ -45,56 +54,59 @@ def to_banded_upper(A: sp.spmatrix, half_bandwidth: int) -> np.ndarray:
 
 
 class DenseBridgeSolver:
-    """K̂⁻¹ held densely (one factorisation)."""
+    """K̂⁻¹ held densely (one Cholesky factorisation); solves are products with it."""
+
+    name = "dense"
+    predicts_by_inverse = True
 
     def __init__(self, Khat: sp.spmatrix):
         dense = np.asarray(sp.csc_matrix(Khat).todense())
+        self.n = dense.shape[0]
+        self.factorizations = 0
+        self.solves = 0
         factor = sla.cho_factor(dense, lower=False, check_finite=False)
-        self.inverse = sla.cho_solve(factor, np.eye(dense.shape[0]), check_finite=False)
-        self.inverse = 0.5 * (self.inverse + self.inverse.T)
-        self.factorizations = 1
+        self.factorizations += 1
+        inverse = sla.cho_solve(factor, np.eye(self.n), check_finite=False)
+        self.solves += 1
+        self.inverse = 0.5 * (inverse + inverse.T)
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """K̂⁻¹ rhs (a product with the held inverse)."""
+        self.solves += 1
         return self.inverse @ rhs
-
-    def columns(self, dofs: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """K̂⁻¹ Nᵀ for rows N given by ``dofs``/``weights`` (n_rows, 4): (n, n_rows)."""
-        n_rows = dofs.shape[0]
-        cols = self.inverse[:, dofs.ravel()] * weights.ravel()
-        return cols.reshape(-1, n_rows, dofs.shape[1]).sum(axis=2)
 
 
 class BandedBridgeSolver:
     """Banded Cholesky factor of K̂ (one factorisation), solves by LAPACK dpbtrs."""
 
+    name = "banded"
+    predicts_by_inverse = False
+
     def __init__(self, Khat: sp.spmatrix, half_bandwidth: int):
         ab = to_banded_upper(Khat, half_bandwidth)
+        self.n = ab.shape[1]
+        self.factorizations = 0
+        self.solves = 0
         factor, info = lapack.dpbtrf(ab, lower=0)
+        self.factorizations += 1
         if info != 0:
             raise np.linalg.LinAlgError(f"effective bridge matrix not positive definite ({info})")
         self.factor = factor
-        self.n = ab.shape[1]
-        self.factorizations = 1
         self.inverse = None
         if self.n <= INVERSE_LIMIT:  # K̂⁻¹ from the same factor: no new factorisation
-            eye = np.eye(self.n, order="F")
-            self.inverse = self.solve(eye)
+            self.inverse = self.solve(np.eye(self.n, order="F"))
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """K̂⁻¹ rhs by the banded factor (rhs (n,) or (n, k))."""
+        self.solves += 1
         x, info = lapack.dpbtrs(self.factor, rhs, lower=0)
         if info != 0:  # pragma: no cover - LAPACK argument error
             raise RuntimeError(f"dpbtrs failed ({info})")
         return x
 
-    def columns(self, dofs: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        n_rows = dofs.shape[0]
-        rhs = np.zeros((self.n, n_rows), order="F")
-        np.add.at(rhs, (dofs, np.arange(n_rows)[:, None]), weights)
-        return self.solve(rhs)
 
-
-def bridge_solver(Khat: sp.spmatrix, half_bandwidth: int):
-    """The solver that suits the size of ``Khat``."""
+def banded_or_dense(Khat: sp.spmatrix, half_bandwidth: int):
+    """The measured rule: dense up to :data:`DENSE_LIMIT` DOFs, banded above."""
     if Khat.shape[0] <= DENSE_LIMIT:
         return DenseBridgeSolver(Khat)
     return BandedBridgeSolver(Khat, half_bandwidth)

@@ -1,0 +1,64 @@
+"""Bridge models by kind: the one place that knows which model a bridge spec builds.
+
+``BRIDGE_MODELS[kind]`` is a builder ``builder(spec, sensors) -> Bridge`` (the protocol of
+:mod:`vbi.bridge.protocol`); ``sensors`` are points (n, 2) in m that the model should resolve
+exactly (a beam makes them mesh nodes), or None for the model's own default sensors. Points off
+the deck are ignored by the builder (the caller reports them). A new model registers itself
+here and touches nothing else.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from vbi.bridge.protocol import Bridge, as_points
+
+__all__ = ["BRIDGE_MODELS", "BridgeBuilder", "build_bridge"]
+
+#: ``builder(spec, sensors)``: sensors (n, 2) in m, or None for the model's default sensors.
+BridgeBuilder = Callable[[Any, "np.ndarray | None"], Bridge]
+
+
+def _beam(spec, sensors: np.ndarray | None) -> Bridge:
+    """The beam finite-element model; sensors on the deck become mesh nodes."""
+    from vbi.bridge.model import beam_default_sensors
+    from vbi.bridge.model import build_bridge as build_beam
+
+    if sensors is None:
+        x = [p[0] for _, p in beam_default_sensors(spec.support_x)]
+    else:
+        length = spec.length
+        x = [float(v) for v in as_points(sensors)[:, 0] if 0.0 <= v <= length]
+    return build_beam(spec, extra_nodes=x)
+
+
+#: Bridge models by ``spec.kind``.
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam}
+
+
+def build_bridge(spec, sensors=None) -> Bridge:
+    """Build the model of ``spec`` (dispatching on ``spec.kind``, ``"beam"`` if absent).
+
+    Parameters
+    ----------
+    spec : bridge spec
+        A validated spec with a ``kind`` tag.
+    sensors : array_like (n, 2) or (n,), optional
+        Sensor points (x, y) in m (or x only); None: the model's default sensors.
+
+    Raises
+    ------
+    ValueError
+        If no model is registered for the kind, or the model cannot be built.
+    """
+    kind = getattr(spec, "kind", "beam")
+    try:
+        builder = BRIDGE_MODELS[kind]
+    except KeyError:
+        raise ValueError(
+            f"unknown bridge kind {kind!r}; known: {', '.join(BRIDGE_MODELS)}"
+        ) from None
+    return builder(spec, None if sensors is None else as_points(sensors))
