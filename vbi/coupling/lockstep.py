@@ -232,7 +232,7 @@ def march_lockstep(
     buf_q = np.empty((min(chunk, T), B, 3, n))
     buf_f = np.empty((min(chunk, T), B, n_w))
     step = _stepper(sh, B, nb, n, n_w)
-    # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, 4)
+    # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, width)
     roads = [
         (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
         for s in systems
