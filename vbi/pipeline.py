@@ -21,9 +21,7 @@ import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
-import numpy as np
-
-from vbi.coupling import METHODS, march
+from vbi.coupling import march, options_from
 from vbi.coupling.errors import MarchFailed, MethodNotApplicable
 from vbi.errors import RunError
 from vbi.reduce import reduce_results
@@ -35,8 +33,7 @@ __all__ = ["method_options", "run_prepared"]
 def method_options(solver, method: str) -> dict[str, Any]:
     """The options of ``method`` (a key of :data:`vbi.coupling.METHODS`) set by a case's
     ``solver`` section: those the method declares, with the section's values."""
-    declared = getattr(METHODS[method], "options", {}) or {}
-    return {name: getattr(solver, name) for name in declared if hasattr(solver, name)}
+    return options_from(method, solver)
 
 
 def run_prepared(
@@ -74,8 +71,6 @@ def run_prepared(
         result = march(prep.system, method, progress=progress, **options)
     except MethodNotApplicable as exc:
         raise case.document.error(exc.key_path, str(exc)) from exc
-    except MarchFailed as exc:
+    except MarchFailed as exc:  # a singular matrix, a coupling that did not converge
         raise RunError(f"{case.source}: {exc}") from exc
-    except np.linalg.LinAlgError as exc:
-        raise RunError(f"{case.source}: coupling {method!r} failed numerically: {exc}") from exc
     return reduce_results(prep, result, method, time.perf_counter() - start)

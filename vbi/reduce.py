@@ -278,7 +278,7 @@ class Reducer:
             seeds=seeds,
             info={
                 "newmark": {"gamma": p.newmark.gamma, "beta": p.newmark.beta},
-                **{f"march_{k}": v for k, v in march.info.items() if k != "warnings"},
+                **{f"march_{k}": v for k, v in march.info.items()},
             },
         )
 

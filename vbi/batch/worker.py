@@ -206,7 +206,7 @@ def _lockstep(group: list, keep: str) -> list[Outcome]:
     share = (time.perf_counter() - start) / len(group)
     record = MarchRecord(
         "lagrange",
-        int(getattr(work, "factorizations", 2)),  # TEMPORARY until core lands
+        work.factorizations,
         info={"bridge_solver": "dense", "lockstep": len(group)},
     )
     out = []

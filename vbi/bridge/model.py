@@ -24,8 +24,9 @@ density; 20 to 200 elements per span cover the frequencies of vehicle–bridge i
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -38,12 +39,14 @@ from vbi.bridge.damping import rayleigh_coefficients
 from vbi.bridge.element import shape_functions
 from vbi.bridge.mesh import build_mesh
 from vbi.bridge.modes import Modes, natural_modes
+from vbi.bridge.protocol import ContactRows, ExportMesh, Extent, as_points
+from vbi.bridge.solvers import banded_or_dense
 from vbi.bridge.supports import free_dof_map, support_springs
 
 if TYPE_CHECKING:
     from vbi.input.bridge import BeamSpec as BridgeSpec
 
-__all__ = ["QUANTITIES", "Bridge", "build_bridge"]
+__all__ = ["QUANTITIES", "Bridge", "beam_default_sensors", "build_bridge"]
 
 #: quantity -> (derivative of w, multiplied by EI?, unit)
 QUANTITIES: dict[str, tuple[int, bool, str]] = {
@@ -52,6 +55,23 @@ QUANTITIES: dict[str, tuple[int, bool, str]] = {
     "moment": (2, True, "N m"),
     "shear": (3, True, "N"),
 }
+
+
+#: quantity -> unit, as the protocol's ``Bridge.quantities``.
+_UNITS: Mapping[str, str] = MappingProxyType({q: u for q, (_, _, u) in QUANTITIES.items()})
+
+
+def beam_default_sensors(support_x: Any) -> tuple[tuple[str, tuple[float, float]], ...]:
+    """Midspan of every span and every interior support: (name, (x, 0)) in m."""
+    support_x = np.asarray(support_x, float)
+    n_spans = len(support_x) - 1
+    out = []
+    for i in range(n_spans):
+        name = "midspan" if n_spans == 1 else f"span{i + 1}-mid"
+        out.append((name, (0.5 * (support_x[i] + support_x[i + 1]), 0.0)))
+    for j in range(1, n_spans):
+        out.append((f"support{j + 1}", (float(support_x[j]), 0.0)))
+    return tuple(out)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -199,13 +219,13 @@ class Bridge:
             self._cache["element_dofs"] = element_dofs(self.dof_map)
         return self._cache["element_dofs"]
 
-    def operator(self, x: Any, quantity: str) -> sp.csr_matrix:
-        """Sparse matrix R (n × ndof) with R @ u = ``quantity`` at positions x.
+    def operator(self, points: Any, quantity: str) -> sp.csr_matrix:
+        """Sparse matrix R (n × ndof) with R @ u = ``quantity`` at points.
 
         Parameters
         ----------
-        x : array_like of float, shape (n,)
-            Positions (m), in [0, length].
+        points : array_like of float, shape (n, 2) or (n,)
+            Points (x, y) in m, or positions x only; x in [0, length], y ignored.
         quantity : {"deflection", "rotation", "moment", "shear"}
             Deflection w (m, up), rotation dw/dx (rad), bending moment EI w'' (N m, sagging
             positive) or shear dM/dx = EI w''' (N); see the module docstring for accuracy.
@@ -217,9 +237,7 @@ class Bridge:
         if quantity not in QUANTITIES:
             raise ValueError(f"quantity must be one of {sorted(QUANTITIES)}, got {quantity!r}")
         derivative, times_EI, _ = QUANTITIES[quantity]
-        if np.ndim(x) == 2:  # TEMPORARY (branch pipeline): points (n, 2)
-            x = np.asarray(x)[:, 0]
-        e, dofs, weights = self._interpolate(x, derivative)
+        e, dofs, weights = self._interpolate(as_points(points)[:, 0], derivative)
         if times_EI:
             weights = weights * self.element_EI[e][:, None]
         rows = np.repeat(np.arange(dofs.shape[0]), 4)
@@ -255,6 +273,80 @@ class Bridge:
             dofs.ravel(), weights=(weights * forces[:, None]).ravel(), minlength=self.ndof
         )
 
+    # ------------------------------------------------------------------ protocol
+
+    @property
+    def extent(self) -> Extent:
+        """Plan extent (0, L, 0, 0) in m."""
+        return Extent(0.0, self.length, 0.0, 0.0)
+
+    @property
+    def quantities(self) -> Mapping[str, str]:
+        """quantity -> unit that :meth:`operator` offers."""
+        return _UNITS
+
+    def on_deck(self, points: Any) -> np.ndarray:
+        """Whether a wheel at each point (x, y) loads the deck: 0 <= x <= L (y ignored)."""
+        x = as_points(points)[:, 0]
+        return (x >= 0.0) & (x <= self.length)
+
+    def contact_rows(self, points: Any) -> ContactRows:
+        """Hermite rows (width 4) of w and dw/dx at points (x, y) on the deck (y ignored).
+
+        Raises
+        ------
+        ValueError
+            If a point is off the deck (beyond a 1e-9 relative round-off margin).
+        """
+        x = as_points(points)[:, 0]
+        e, xi, h = self._locate(x)
+        dofs = self._element_dofs[e]
+        restrained = dofs < 0
+        w = np.where(restrained, 0.0, shape_functions(xi, h, 0))
+        dw = np.where(restrained, 0.0, shape_functions(xi, h, 1))
+        return ContactRows(np.where(restrained, 0, dofs).astype(np.intp), w, dw)
+
+    def default_sensors(self) -> tuple[tuple[str, tuple[float, float]], ...]:
+        """Midspan of every span and every interior support: (name, (x, 0)) in m."""
+        return beam_default_sensors(self.support_x)
+
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """``w[i]`` / ``theta[i]`` (i = node index) of each free DOF."""
+        return self._dof_labels[0]
+
+    @property
+    def dof_units(self) -> tuple[str, ...]:
+        """``m`` / ``rad`` of each free DOF."""
+        return self._dof_labels[1]
+
+    @property
+    def _dof_labels(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        if "dof_labels" not in self._cache:
+            names, units = [""] * self.ndof, [""] * self.ndof
+            for node, (w, theta) in enumerate(np.asarray(self.dof_map, int)):
+                if w >= 0:
+                    names[w], units[w] = f"w[{node}]", "m"
+                if theta >= 0:
+                    names[theta], units[theta] = f"theta[{node}]", "rad"
+            self._cache["dof_labels"] = (tuple(names), tuple(units))
+        return self._cache["dof_labels"]
+
+    def export_mesh(self) -> ExportMesh:
+        """Nodes at (x_i, 0, 0), line cells between them, deflection read from the w DOFs."""
+        n = self.node_x.size
+        points = np.zeros((n, 3))
+        points[:, 0] = self.node_x
+        lines = np.stack([np.arange(n - 1), np.arange(1, n)], axis=1)
+        w = np.asarray(self.dof_map)[:, 0]
+        free = np.flatnonzero(w >= 0)
+        deflection = sp.csr_matrix((np.ones(free.size), (free, w[free])), shape=(n, self.ndof))
+        return ExportMesh(points, (("line", lines),), deflection)
+
+    def effective_solver(self, Khat: sp.spmatrix):
+        """Dense K̂⁻¹ up to ``DENSE_LIMIT`` DOFs, banded Cholesky above (K̂ has K's band)."""
+        return banded_or_dense(Khat, self.half_bandwidth)
+
     # ------------------------------------------------------------------ solutions
 
     def stiffness_solve(self, f: np.ndarray) -> np.ndarray:
@@ -272,35 +364,6 @@ class Bridge:
             u with K u = :meth:`load_vector` (x, forces) (m and rad).
         """
         return self.stiffness_solve(self.load_vector(x, forces))
-
-    # TEMPORARY (branch pipeline): protocol members until the core branch lands
-    quantities = {"deflection": "m", "rotation": "rad", "moment": "N m", "shear": "N"}
-
-    @property
-    def dof_names(self) -> tuple[str, ...]:
-        names = [""] * self.ndof
-        for node, (w, th) in enumerate(np.asarray(self.dof_map, int)):
-            if w >= 0:
-                names[w] = f"w[{node}]"
-            if th >= 0:
-                names[th] = f"theta[{node}]"
-        return tuple(names)
-
-    @property
-    def dof_units(self) -> tuple[str, ...]:
-        return tuple("m" if n.startswith("w") else "rad" for n in self.dof_names)
-
-    def export_mesh(self):
-        from types import SimpleNamespace
-
-        x = np.asarray(self.node_x, float)
-        pts = np.zeros((x.size, 3))
-        pts[:, 0] = x
-        cells = np.column_stack([np.arange(x.size - 1), np.arange(1, x.size)]).astype(np.int64)
-        w = self.dof_map[:, 0]
-        rows = np.flatnonzero(w >= 0)
-        D = sp.csr_matrix((np.ones(rows.size), (rows, w[rows])), shape=(x.size, self.ndof))
-        return SimpleNamespace(points=pts, cells=(("line", cells),), deflection=D)
 
     def modes(self, n: int = 6) -> Modes:
         """The ``n`` lowest natural modes (Hz, mass-normalised shapes ndof × n)."""
