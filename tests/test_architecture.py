@@ -180,7 +180,7 @@ def test_the_checker_sees_a_violation():
     """The graph is read right: a known downward edge is present, and a fake upward one would
     be reported with its file."""
     assert "vbi.input.bridge" in graph()["vbi.case"] or "vbi.input" in graph()["vbi.case"]
-    assert "vbi.bridge.mesh" in graph()["vbi.checks"]  # a function-level import
+    assert "vbi.bridge.registry" in graph()["vbi.checks"]  # a function-level import
     assert layer_of("vbi.bridge.model") == "models" and layer_of("vbi.config") == "input"
     assert "input" in FORBIDDEN["models"]
 

@@ -48,26 +48,11 @@ __all__ = [
 
 
 def bridge_problems(spec: BridgeSpec, doc: Document) -> list[Problem]:
-    """What the model of a valid bridge spec rejects: no free DOF, a damping mode beyond them."""
-    from vbi.bridge.mesh import build_mesh
-    from vbi.bridge.supports import free_dof_map
+    """What the model of a valid bridge spec rejects (e.g. a beam with no free DOF, a damping
+    mode beyond them): :func:`vbi.bridge.registry.model_problems` at their key paths."""
+    from vbi.bridge.registry import model_problems
 
-    if spec.kind != "beam":
-        return []
-    mesh = build_mesh(spec)
-    ndof = int(free_dof_map(mesh.n_nodes, mesh.support_nodes, spec.supports).max()) + 1
-    if ndof < 1:
-        key = "element_length" if spec.element_length is not None else "elements_per_span"
-        return [doc.problem((key,), "the mesh has no free DOF; use more elements per span")]
-    damping = spec.damping
-    if getattr(damping, "ratio", 0) > 0 and max(damping.modes) > ndof:
-        return [
-            doc.problem(
-                ("damping", "modes"),
-                f"mode {max(damping.modes)} does not exist: the mesh has {ndof} DOFs",
-            )
-        ]
-    return []
+    return [doc.problem(path, message) for path, message in model_problems(spec)]
 
 
 def check_bridge(spec: BridgeSpec, doc: Document) -> BridgeSpec:

@@ -29,7 +29,6 @@ __all__ = [
     "Plan",
     "Prepared",
     "build",
-    "default_sensors",
     "plan",
     "prepare",
     "solver_problems",
@@ -118,13 +117,6 @@ class Prepared:
     contact: ContactHistory
     system: CoupledSystem
     warnings: tuple[str, ...]
-
-
-def default_sensors(support_x: np.ndarray) -> list[tuple[str, float]]:
-    """Midspan of every span and every interior support of a beam (name, x in m)."""
-    from vbi.bridge.model import beam_default_sensors
-
-    return [(name, x) for name, (x, _) in beam_default_sensors(support_x)]
 
 
 def solver_problems(doc: Document) -> list[Problem]:

@@ -14,13 +14,12 @@ from collections.abc import Callable
 
 from vbi.case import Case
 from vbi.pipeline import run_prepared
-from vbi.prepare import Prepared, default_sensors, prepare
+from vbi.prepare import Prepared, prepare
 from vbi.reduce import reduce_results
 from vbi.results import Results
 
 __all__ = [
     "Prepared",
-    "default_sensors",
     "prepare",
     "reduce_results",
     "run_case_file",

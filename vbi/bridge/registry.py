@@ -16,7 +16,7 @@ import numpy as np
 
 from vbi.bridge.protocol import Bridge, as_points
 
-__all__ = ["BRIDGE_MODELS", "BridgeBuilder", "build_bridge"]
+__all__ = ["BRIDGE_CHECKS", "BRIDGE_MODELS", "BridgeBuilder", "build_bridge", "model_problems"]
 
 #: ``builder(spec, sensors)``: sensors (n, 2) in m, or None for the model's default sensors.
 BridgeBuilder = Callable[[Any, "np.ndarray | None"], Bridge]
@@ -35,8 +35,40 @@ def _beam(spec, sensors: np.ndarray | None) -> Bridge:
     return build_beam(spec, extra_nodes=x)
 
 
+def _beam_problems(spec) -> list[tuple[tuple, str]]:
+    """What the beam model rejects in a valid spec: no free DOF, a damping mode beyond them."""
+    from vbi.bridge.mesh import build_mesh
+    from vbi.bridge.supports import free_dof_map
+
+    mesh = build_mesh(spec)
+    ndof = int(free_dof_map(mesh.n_nodes, mesh.support_nodes, spec.supports).max()) + 1
+    if ndof < 1:
+        key = "element_length" if spec.element_length is not None else "elements_per_span"
+        return [((key,), "the mesh has no free DOF; use more elements per span")]
+    damping = spec.damping
+    if getattr(damping, "ratio", 0) > 0 and max(damping.modes) > ndof:
+        return [
+            (
+                ("damping", "modes"),
+                f"mode {max(damping.modes)} does not exist: the mesh has {ndof} DOFs",
+            )
+        ]
+    return []
+
+
 #: Bridge models by ``spec.kind``.
 BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam}
+
+#: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
+#: the input layer accepted, found without building the whole model (kinds without an entry
+#: report their problems when they are built).
+BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {"beam": _beam_problems}
+
+
+def model_problems(spec) -> list[tuple[tuple, str]]:
+    """(key path in the bridge spec, message) of every problem the model of ``spec`` finds."""
+    check = BRIDGE_CHECKS.get(getattr(spec, "kind", "beam"))
+    return check(spec) if check is not None else []
 
 
 def build_bridge(spec, sensors=None) -> Bridge:
