@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -191,7 +192,49 @@ def _rows(path: Path) -> int:
         return 0
 
 
+def _group_alive(pgid: int) -> list[str]:
+    """Processes of process group ``pgid`` that still run (zombies excluded)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] not in ("Z", "X"):
+            out.append(entry)
+    return out
+
+
+def _run(cmd: list[str], timeout: float) -> subprocess.CompletedProcess:
+    """``cmd`` in a session of its own; past ``timeout`` s the session is killed and the test
+    fails with what it printed (a hang is a failure, never a stuck CI job)."""
+    proc = subprocess.Popen(
+        cmd,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        stdout, stderr = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=10)
+        pytest.fail(f"{' '.join(cmd)} still ran after {timeout} s:\n{stdout}\n{stderr}")
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    return subprocess.CompletedProcess(cmd, proc.returncode, stdout, stderr)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_kill_the_parent_then_resume_gives_every_run_once(reference):
+    from vbi.batch.journal import journal_path, scan
+
     _, table, d = reference
     out = d / "killed.h5"
     cmd = [sys.executable, "-m", "vbi", "batch", str(d / "study.yaml"), "-o", str(out)]
@@ -203,23 +246,24 @@ def test_kill_the_parent_then_resume_gives_every_run_once(reference):
         start_new_session=True,
     )
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while _rows(out) < 6 and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.01)
         assert proc.poll() is None, "the batch ended before it could be killed"
+        assert time.monotonic() < deadline, "the batch wrote no 6 rows in 120 s"
         os.kill(proc.pid, signal.SIGKILL)  # the parent only, mid-way
-        proc.wait()
+        proc.wait(timeout=10)
+        # its workers (and the forkserver) see the parent gone and exit on their own
+        deadline = time.monotonic() + 20
+        while _group_alive(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _group_alive(proc.pid), "workers outlived their killed batch parent"
     finally:
-        time.sleep(0.5)  # its orphaned workers exit on their own; make sure of it
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-    done = _rows(out)
+    done = len(scan(journal_path(out)).indices)  # runs completed (journalled) before the kill
     assert 6 <= done < 48
-    result = subprocess.run(
-        [*cmd, "--resume", "-j", "2", "--json"], cwd=ROOT, capture_output=True, text=True
-    )
+    result = _run([*cmd, "--resume", "-j", "2", "--json"], timeout=240)
     assert result.returncode == 0, result.stderr
     summary = json.loads(result.stdout)
     assert summary["already_done"] == done and summary["computed"] == 48 - done
@@ -229,6 +273,52 @@ def test_kill_the_parent_then_resume_gives_every_run_once(reference):
         assert sorted(f["runs/index"][()].tolist()) == list(range(48))
     assert road_seeds(out) == road_seeds(d / "ref.h5")
     assert_same_tables(final, table)
+    assert not journal_path(out).exists()  # complete: the journal is gone
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_a_batch_whose_parent_raises_leaves_no_worker_alive(reference, tmp_path, monkeypatch):
+    import vbi.batch.run as batch_run
+
+    study, _, _ = reference
+    opened, original = [], batch_run.open_pool
+
+    @contextlib.contextmanager
+    def spy(*args, **kwargs):
+        with original(*args, **kwargs) as pool:
+            opened.append(pool.executor)
+            yield pool
+
+    monkeypatch.setattr(batch_run, "open_pool", spy)
+    workers: list[int] = []
+
+    def progress(done, failed):
+        workers.extend(opened[0]._processes)  # the worker processes, busy with batches
+        raise RuntimeError("the parent fails")
+
+    with pytest.raises(RuntimeError, match="the parent fails"):
+        run_study(study, tmp_path / "raises.h5", jobs=2, batch_size=2, progress=progress)
+    assert len(workers) == 2
+    deadline = time.monotonic() + 10
+    alive = workers
+    while alive and time.monotonic() < deadline:
+        alive = [pid for pid in workers if _running(pid)]
+        time.sleep(0.05)
+    assert not alive, f"worker processes {alive} outlived the batch"
+    # and the file keeps the batch that was appended
+    from vbi.batch.store import StudyStore
+
+    store = StudyStore.resume(tmp_path / "raises.h5", study, None)
+    assert len(store.done) == store.rows == 2
+    store.close()
+
+
+def _running(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
 
 
 def test_dask_cluster_gives_the_local_result(reference):

@@ -9,6 +9,12 @@
 
 ``local`` with one worker runs the batches in this process (no pool to start). Dask is an
 optional extra (``pip install 'vbi[dask]'``), imported only when asked for.
+
+A local pool never outlives its batch: when the block that uses it raises (or is
+interrupted), pending batches are cancelled and the worker processes terminated; and every
+worker watches its batch parent (:func:`parent_alive`, twice a second) and exits by itself
+once the parent is gone — killed, or a zombie — so that no worker is left holding the
+parent's pipes.
 """
 
 from __future__ import annotations
@@ -17,6 +23,8 @@ import contextlib
 import multiprocessing
 import os
 import sys
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
@@ -29,8 +37,12 @@ __all__ = [
     "cap_blas_threads",
     "check_scheduler",
     "open_pool",
+    "parent_alive",
     "parse_scheduler",
 ]
+
+#: Seconds between a worker's looks at its batch parent.
+WATCH_INTERVAL = 0.5
 
 #: Environment variables that size the thread pools of BLAS/OpenMP libraries.
 _THREAD_VARIABLES = (
@@ -52,6 +64,68 @@ def cap_blas_threads() -> None:
     from threadpoolctl import threadpool_limits
 
     _LIMITS.append(threadpool_limits(limits=1))
+
+
+def _start_time(pid: int) -> str | None:
+    """Start time of process ``pid`` (clock ticks since boot), None if unknown or gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return fields[19] if len(fields) > 19 else None
+
+
+def parent_alive(pid: int, start: str | None) -> bool:
+    """Whether process ``pid`` (started at ``start``, see :func:`_start_time`) still runs.
+
+    A zombie (dead, not yet reaped), a missing process and another process that took the
+    pid over all count as gone. Without ``/proc`` (macOS), ``os.kill(pid, 0)`` decides.
+    """
+    if start is not None:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            return False
+        return fields[0] not in ("Z", "X", "x") and fields[19] == start
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _watch_parent(pid: int, start: str | None) -> None:
+    while parent_alive(pid, start):
+        time.sleep(WATCH_INTERVAL)
+    os._exit(1)  # the batch parent is gone: nobody will read what this worker computes
+
+
+def _init_worker(pid: int, start: str | None) -> None:
+    """The pool's initializer: one BLAS thread, and a watchdog on the batch parent."""
+    cap_blas_threads()
+    threading.Thread(
+        target=_watch_parent, args=(pid, start), name="vbi-parent-watch", daemon=True
+    ).start()
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Cancel what is pending and end the pool's worker processes now."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.terminate()
+    deadline = time.monotonic() + 5.0
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.kill()
+                process.join(1.0)
 
 
 class InlineExecutor(Executor):
@@ -141,13 +215,17 @@ def open_pool(scheduler: str = "local", jobs: int | None = None) -> Iterator[Poo
         if n == 1:
             yield Pool(InlineExecutor(), 1, "1 worker (this process)")
             return
+        parent = os.getpid()
         with ProcessPoolExecutor(
-            max_workers=n, mp_context=_process_context(), initializer=cap_blas_threads
+            max_workers=n,
+            mp_context=_process_context(),
+            initializer=_init_worker,
+            initargs=(parent, _start_time(parent)),
         ) as pool:
             try:
                 yield Pool(pool, n, f"{n} local worker processes")
             except BaseException:
-                pool.shutdown(wait=False, cancel_futures=True)
+                _terminate_workers(pool)
                 raise
         return
     distributed = _require_dask()
