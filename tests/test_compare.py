@@ -136,8 +136,11 @@ def test_unknown_method_is_a_clear_error(capsys, case_file):
 
 def test_methods_that_cannot_run_the_case_are_skipped_or_refused(capsys, tmp_path):
     path = tmp_path / "mass.yaml"
-    mass = dict(SMALL, vehicles=[{"model": {"kind": "moving-mass", "mass": 5000.0},
-                                  "speed": 20.0, "start": 0.0}])  # fmt: skip
+    # a smooth road: a rigid contact on a rough one meets forces of a thousand times its weight
+    # (the road's second derivative), which vbi refuses as a result (tests/test_stability.py)
+    mass = dict(SMALL, road={"profile": "smooth"},
+                vehicles=[{"model": {"kind": "moving-mass", "mass": 5000.0},
+                           "speed": 20.0, "start": 0.0}])  # fmt: skip
     path.write_text(json.dumps(mass))
     code, out, err = run_cli(capsys, path, "--json")
     assert code == 0

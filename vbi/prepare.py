@@ -22,7 +22,13 @@ from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_ti
 from vbi.coupling import CoupledSystem, assemble_system
 from vbi.errors import InputError, Problem
 from vbi.integrate import NEWMARK_PRESETS, NewmarkCoefficients, NewmarkParameters
-from vbi.timestep import choose_dt, coarse_dt_warnings
+from vbi.timestep import (
+    choose_dt,
+    coarse_dt_warnings,
+    highest_angular_frequency,
+    round_down_nice,
+    stability_limit,
+)
 
 __all__ = [
     "MAX_HISTORY_BYTES",
@@ -288,17 +294,32 @@ def _road(case: Case, models, motions, t_end: float, length: float, seed):
 
 
 def _time_step(case: Case, params, bridge, vehicle_hz, max_speed, rough, warnings) -> float:
-    """The given Δt (warned about if coarse), or the rule of :mod:`vbi.timestep`."""
+    """The given Δt (warned about if coarse), or the rule of :mod:`vbi.timestep`; refused when
+    the Newmark scheme would be unstable (see :func:`vbi.timestep.stability_limit`)."""
+    doc = case.document
+    if params.gamma < 0.5:
+        raise doc.error(
+            ("solver", "newmark"),
+            f"Newmark gamma = {params.gamma:g} < 0.5 has negative numerical damping: it grows "
+            "at any time step; use gamma >= 0.5 (average-acceleration: gamma 0.5, beta 0.25)",
+        )
     if case.solver.dt is None:
         dt = choose_dt(vehicle_hz, bridge.modes(3).frequencies_hz, max_speed, rough)
     else:
         dt = case.solver.dt
         warnings.extend(coarse_dt_warnings(dt, vehicle_hz))
-    if not params.unconditionally_stable and len(vehicle_hz):
-        if dt >= params.critical_dt(2 * np.pi * max(vehicle_hz)):
-            warnings.append(
-                f"Newmark ({params.gamma:g}, {params.beta:g}) is only conditionally "
-                f"stable and dt = {dt:g} s exceeds its limit for the vehicle"
+    if not params.unconditionally_stable:
+        omega_b = highest_angular_frequency(bridge.K, bridge.M)
+        limit, what, f_hz = stability_limit(params.gamma, params.beta, omega_b, vehicle_hz)
+        if case.solver.dt is None:
+            dt = min(dt, round_down_nice(limit))
+        elif dt > limit:
+            raise doc.error(
+                ("solver", "dt"),
+                f"{dt:g} s exceeds the stability limit of Newmark (gamma {params.gamma:g}, "
+                f"beta {params.beta:g}): {limit:.3g} s, set by {what} ({f_hz:.4g} Hz); use "
+                f"dt <= {round_down_nice(limit):g} s, or newmark: average-acceleration "
+                "(unconditionally stable)",
             )
     return dt
 

@@ -26,7 +26,9 @@ import numpy as np
 
 from vbi.bridge import solvers
 from vbi.bridge.solvers import DenseBridgeSolver
+from vbi.coupling.divergence import first_divergence, force_scale
 from vbi.coupling.effective import effective_matrices, lagrange_operators
+from vbi.coupling.errors import MarchFailed
 from vbi.coupling.initial import initial_state
 from vbi.coupling.march import March
 from vbi.coupling.method import Work
@@ -213,6 +215,8 @@ def march_lockstep(
         If the systems do not share their constant blocks or need the banded solver.
     numpy.linalg.LinAlgError
         If a contact system is singular (march the runs alone to find which).
+    MarchFailed
+        If a run diverged (checked chunk by chunk; march the runs alone for their messages).
     """
     _check_shared(systems)
     sh = _Shared(systems[0])
@@ -237,15 +241,18 @@ def march_lockstep(
         (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
         for s in systems
     ]
+    scales = [force_scale(lam[b]) for b in range(B)]
     for lo in range(0, T, chunk):
         hi = min(T, lo + chunk)
         data = _stack(systems, roads, lo, hi, sh)
-        for k in range(lo, hi):
-            j = k - lo
-            if k > 0:
-                step(cur, lam, *(a[j] for a in data))
-            buf_q[j] = cur
-            buf_f[j] = lam
+        with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
+            for k in range(lo, hi):
+                j = k - lo
+                if k > 0:
+                    step(cur, lam, *(a[j] for a in data))
+                buf_q[j] = cur
+                buf_f[j] = lam
+        _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f)
         if on_chunk is not None:
             on_chunk(lo, buf_q[: hi - lo], buf_f[: hi - lo])
         else:
@@ -269,6 +276,21 @@ def march_lockstep(
         )
         for s, q, f in zip(systems, keep[0], keep[1], strict=True)
     ]
+
+
+def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:
+    """Raise :class:`MarchFailed` naming the first run of the group that diverged in a chunk."""
+    for b, t in enumerate(lengths):
+        k = min(hi, t) - lo
+        if k <= 0:
+            continue
+        found = first_divergence(buf_q[:k, b], buf_f[:k, b], scales[b])
+        if found is not None:
+            step, reason = found
+            time = systems[b].contact.t[lo + step]
+            raise MarchFailed(
+                f"run {b} of the lockstep group diverged at t = {time:.6g} s: {reason}"
+            )
 
 
 def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int):

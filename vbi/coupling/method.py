@@ -14,6 +14,8 @@ A method is a subclass of :class:`CouplingMethod` that declares its ``name`` and
 * keeps the work counters ``factorizations``, ``solves``, ``iterations``: the method's own
   (:attr:`CouplingMethod.work`, incremented where the work is done) plus those of the solvers
   it :meth:`~CouplingMethod.track`\\ s (which count their own factorisations and solves);
+* refuses a march that diverged (:func:`~vbi.coupling.divergence.check_march`: a non-finite
+  state or unbounded contact forces are a :class:`~vbi.coupling.errors.MarchFailed`);
 * builds the :class:`~vbi.coupling.march.March`.
 
 A minimal method::
@@ -35,6 +37,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from vbi.coupling.divergence import check_march, force_scale
 from vbi.coupling.errors import MethodOptionError
 from vbi.coupling.initial import initial_state
 from vbi.coupling.march import March, new_history
@@ -181,7 +184,9 @@ class CouplingMethod:
         self.state, self.contact_force = new_history(
             len(sy.contact.t), sy.n, sy.n_wheels, q0, qd0, qdd0, lam0
         )
-        self.march()
+        with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
+            self.march()
+        check_march(sy.contact.t, self.state, self.contact_force, force_scale(lam0))
         if self.progress is not None:
             self.progress(self.n_steps, self.n_steps)
         return March(
