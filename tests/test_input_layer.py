@@ -48,10 +48,10 @@ def test_a_bridge_without_kind_is_a_beam():
 def test_an_unknown_bridge_kind_names_the_key_and_the_known_kinds():
     (message,) = problems("kind: grillage\n" + BEAM)
     assert message == (
-        "bridges/x.yaml: kind: unknown bridge kind 'grillage'; expected one of: beam (line 1)"
+        "bridges/x.yaml: kind: unknown bridge kind 'grillage'; expected one of: beam, modal (line 1)"
     )
     (message,) = problems("kind: bem\n" + BEAM)
-    assert "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam" in message
+    assert "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam, modal" in message
 
 
 def test_an_unknown_bridge_kind_in_a_case_is_at_bridge_kind(tmp_path, capsys):
@@ -59,7 +59,7 @@ def test_an_unknown_bridge_kind_in_a_case_is_at_bridge_kind(tmp_path, capsys):
     path.write_text(CASE.replace("bridge: ss-25m", "bridge: {kind: plate, spans: [10]}"))
     assert main(["validate", str(path)]) == 1
     err = capsys.readouterr().err
-    assert f"{path}: bridge.kind: unknown bridge kind 'plate'; expected one of: beam" in err
+    assert f"{path}: bridge.kind: unknown bridge kind 'plate'; expected one of: beam, modal" in err
 
 
 class ToySpec(Spec):

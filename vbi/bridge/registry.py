@@ -56,13 +56,35 @@ def _beam_problems(spec) -> list[tuple[tuple, str]]:
     return []
 
 
+def _modal(spec, sensors: np.ndarray | None) -> Bridge:
+    """A bridge in modal coordinates: a vbi bridge reduced to its modes, or a mode file."""
+    from vbi.bridge.modal import build_modal
+
+    parent = None if spec.of is None else build_bridge(spec.of, sensors)
+    return build_modal(spec, parent)
+
+
+def _modal_problems(spec) -> list[tuple[tuple, str]]:
+    """The parent's problems (at ``of``), then those of the modes."""
+    from vbi.bridge.modal import modal_problems
+
+    if spec.of is not None:
+        problems = [(("of", *path), message) for path, message in model_problems(spec.of)]
+        if problems:
+            return problems
+    return modal_problems(spec, None if spec.of is None else build_bridge(spec.of))
+
+
 #: Bridge models by ``spec.kind``.
-BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam}
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal}
 
 #: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
 #: the input layer accepted, found without building the whole model (kinds without an entry
 #: report their problems when they are built).
-BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {"beam": _beam_problems}
+BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {
+    "beam": _beam_problems,
+    "modal": _modal_problems,
+}
 
 
 def model_problems(spec) -> list[tuple[tuple, str]]:

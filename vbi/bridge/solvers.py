@@ -8,6 +8,8 @@ Strategies behind the one interface :class:`vbi.bridge.protocol.BridgeSolver`:
 * :class:`BandedBridgeSolver` keeps the banded Cholesky factor (LAPACK ``dpbtrf``) and solves
   by ``dpbtrs`` each step: O(n · bandwidth) per solve, for large meshes. Up to
   :data:`INVERSE_LIMIT` DOFs it also holds K̂⁻¹ (from the same factor) for gathers.
+* :class:`DiagonalBridgeSolver` for a diagonal K̂ (a modal bridge: K = diag ω², M = I,
+  C = diag 2ζω): K̂⁻¹ = diag(1/K̂_ii), no factorisation, solves are one scaling.
 
 Each counts its factorisations and solves where they happen. A model picks its strategy in
 ``Bridge.effective_solver``; :func:`banded_or_dense` is the measured rule of banded models.
@@ -25,6 +27,7 @@ __all__ = [
     "INVERSE_LIMIT",
     "BandedBridgeSolver",
     "DenseBridgeSolver",
+    "DiagonalBridgeSolver",
     "banded_or_dense",
     "to_banded_upper",
 ]
@@ -103,6 +106,33 @@ class BandedBridgeSolver:
         if info != 0:  # pragma: no cover - LAPACK argument error
             raise RuntimeError(f"dpbtrs failed ({info})")
         return x
+
+
+class DiagonalBridgeSolver:
+    """K̂ diagonal: K̂⁻¹ = diag(1 / K̂_ii); a solve scales each row (no factorisation)."""
+
+    name = "diagonal"
+    predicts_by_inverse = True
+
+    def __init__(self, Khat: sp.spmatrix):
+        Khat = sp.csr_matrix(Khat)
+        d = Khat.diagonal()
+        if abs(Khat - sp.diags(d)).sum() != 0.0:
+            raise ValueError("DiagonalBridgeSolver needs a diagonal effective matrix")
+        if not (d > 0).all():
+            raise np.linalg.LinAlgError("effective bridge matrix not positive definite")
+        self.n = d.size
+        self.factorizations = 0
+        self.solves = 0
+        self.inverse_diagonal = 1.0 / d
+        self.inverse = np.diag(self.inverse_diagonal)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """K̂⁻¹ rhs = rhs / K̂_ii (rhs (n,) or (n, k))."""
+        self.solves += 1
+        rhs = np.asarray(rhs)
+        scale = self.inverse_diagonal if rhs.ndim == 1 else self.inverse_diagonal[:, None]
+        return rhs * scale
 
 
 def banded_or_dense(Khat: sp.spmatrix, half_bandwidth: int):

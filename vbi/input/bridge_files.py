@@ -10,9 +10,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from vbi.config import Document, KeyPath, load_document, validate
-from vbi.input.bridge_kinds import BRIDGE_KINDS, BridgeSpec, bridge_kind
+from vbi.input.bridge_kinds import BRIDGE_KINDS, BRIDGE_LOADERS, BridgeSpec, bridge_kind
 
-__all__ = ["bridge_spec_from", "load_bridge"]
+__all__ = ["bridge_reference", "bridge_spec_from", "load_bridge"]
 
 
 def bridge_spec_from(doc: Document) -> BridgeSpec:
@@ -36,7 +36,11 @@ def bridge_spec_from(doc: Document) -> BridgeSpec:
     kind, problem = bridge_kind(doc.data) if isinstance(doc.data, Mapping) else ("beam", None)
     if problem is not None:
         raise doc.error(("kind",), problem)
-    spec = validate(BRIDGE_KINDS[kind], doc)
+    loader = BRIDGE_LOADERS.get(kind)
+    if loader is not None:
+        spec = loader(doc, bridge_reference)
+    else:
+        spec = validate(BRIDGE_KINDS[kind], doc)
     if spec.name is None and doc.path is not None and not doc.prefix:
         spec = spec.model_copy(update={"name": doc.path.stem})
     return spec
@@ -61,3 +65,13 @@ def load_bridge(ref: str, referrer: Document | None = None, at: KeyPath = ()) ->
         If the bridge cannot be found or is invalid.
     """
     return bridge_spec_from(load_document(ref, "bridge", referrer, at))
+
+
+def bridge_reference(doc: Document, key: str) -> BridgeSpec:
+    """The bridge that ``doc[key]`` names: a library name, a path (relative to ``doc``'s
+    file) or an inline mapping, validated (a bridge kind that refers to another bridge, as
+    ``kind: modal`` with ``of``, resolves it with this)."""
+    ref = doc.data[key]
+    if isinstance(ref, str):
+        return load_bridge(ref, doc, (key,))
+    return bridge_spec_from(doc.sub(key))
