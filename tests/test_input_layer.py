@@ -76,8 +76,8 @@ def test_a_new_bridge_kind_registers_in_one_place(monkeypatch):
     assert isinstance(spec, ToySpec) and spec.length == 12.0
     (message,) = problems("kind: toy\nlength: -1\n")
     assert message == "bridges/x.yaml: length: must be > 0 m, got -1.0 (line 2)"
-    (message,) = problems("kind: modal\n" + BEAM)
-    assert message.endswith("expected one of: beam, toy (line 1)")
+    (message,) = problems("kind: plate\n" + BEAM)
+    assert message.endswith("expected one of: beam, modal, toy (line 1)")
 
 
 def test_register_bridge_kind_adds_to_the_registry(monkeypatch):
