@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vbi.bridge.protocol import Bridge
+from vbi.bridge.protocol import Bridge, OffDeck
 from vbi.case import Case
 from vbi.config import Document
 from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_time
@@ -403,6 +403,8 @@ def build(plan: Plan) -> Prepared:
             road,
             [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
         )
+    except OffDeck as exc:  # a wheel path leaves a surface deck's mesh
+        raise doc.error(("bridge",), f"a wheel path leaves the deck: {exc}") from None
     except ValueError as exc:
         raise doc.error(("road",), f"the road does not cover every wheel path: {exc}") from None
     system = assemble_system(

@@ -336,3 +336,55 @@ def mode_file_fields(bridge, points: np.ndarray, shapes: np.ndarray) -> dict[str
         if q in bridge.quantities and (q != "rotation" or line):
             out[q] = np.asarray(bridge.operator(points[:, :2], q) @ shapes)
     return out
+
+
+def modal_damping(bridge, shapes: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """ζ_i = φ_iᵀ C φ_i / 2ω_i of mass-normalised shapes (ndof × n) of any bridge model
+    (α/2ω_i + βω_i/2 for Rayleigh damping)."""
+    c = np.einsum("in,in->n", shapes, bridge.C @ shapes)
+    return np.divide(c, 2 * omega, out=np.zeros_like(c), where=omega > 0)
+
+
+def export_modes(bridge, n: int, path) -> tuple[str, str]:
+    """Write the lowest ``n`` modes of any bridge model as a mode file and its YAML.
+
+    The mode file (format by suffix: ``.xdmf`` with its ``.h5``, ``.vtu``, …) holds the
+    shapes on the model's export mesh (and rotation, moment and shear where the model offers
+    them, :func:`mode_file_fields`); the YAML beside it (same stem, ``.yaml``) is a complete
+    ``kind: modal`` bridge document naming the file, with the frequencies and damping ratios.
+    Both are written atomically.
+
+    Returns
+    -------
+    (mode file, YAML file) paths as str.
+    """
+    import os
+    from pathlib import Path
+
+    from vbi.bridge.modefile import write_mode_file
+
+    path = Path(path)
+    modes = bridge.modes(n)
+    mesh = bridge.export_mesh()
+    shapes = np.asarray(mesh.deflection @ modes.shapes)
+    fields = mode_file_fields(bridge, mesh.points, modes.shapes)
+    write_mode_file(path, mesh.points, mesh.cells, shapes, fields)
+    ratios = modal_damping(bridge, modes.shapes, modes.angular_frequencies)
+    yaml_path = path.with_suffix(".yaml")
+
+    def floats(values) -> str:
+        return "[" + ", ".join(repr(float(v)) for v in values) + "]"
+
+    text = (
+        f"# Modes of bridge {bridge.name!r} written by `vbi modes --export` (docs/modal.md).\n"
+        f"name: {bridge.name}-modes\n"
+        "kind: modal\n"
+        f"description: the {modes.frequencies_hz.size} lowest modes of {bridge.name}\n"
+        f"file: {path.name}\n"
+        f"frequencies_hz: {floats(modes.frequencies_hz)}\n"
+        f"damping: {{ratio: {floats(ratios)}}}\n"
+    )
+    tmp = yaml_path.with_name(f".{yaml_path.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, yaml_path)
+    return str(path), str(yaml_path)

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from vbi.bridge.element import shape_functions
+from vbi.bridge.protocol import OffDeck
 
 __all__ = ["FIELDS", "MeshModes", "ModeFileError", "read_mode_file", "write_mode_file"]
 
@@ -194,7 +195,7 @@ class MeshModes:
                 dwx[target, :k] = dweights[first]
                 found[target] = True
         if not found.all():
-            raise ValueError(
+            raise OffDeck(
                 f"points leave the mesh of {self.source}: (x, y) = "
                 f"{np.round(p[~found][:3], 6).tolist()} m lie on no triangle or quad"
             )

@@ -23,7 +23,16 @@ import scipy.sparse as sp
 if TYPE_CHECKING:  # typing only: the protocol imports no vbi module at run time
     from vbi.bridge.modes import Modes
 
-__all__ = ["Bridge", "BridgeSolver", "ContactRows", "ExportMesh", "Extent", "Points", "as_points"]
+__all__ = [
+    "Bridge",
+    "BridgeSolver",
+    "ContactRows",
+    "ExportMesh",
+    "Extent",
+    "OffDeck",
+    "Points",
+    "as_points",
+]
 
 #: Points (n, 2): (x, y) in m; y = 0 on a beam (ignored by beams).
 Points = np.ndarray
@@ -35,6 +44,12 @@ def as_points(points) -> np.ndarray:
     if p.ndim == 1:
         return np.stack([p, np.zeros_like(p)], axis=1)
     return p.reshape(-1, 2)
+
+
+class OffDeck(ValueError):
+    """A wheel point that :meth:`Bridge.on_deck` accepted lies outside the model's deck (a
+    wheel path that leaves a surface mesh): raised by :meth:`Bridge.contact_rows`, reported
+    by the caller as a problem of the case's bridge and vehicles."""
 
 
 class ContactRows(NamedTuple):
@@ -157,7 +172,8 @@ class Bridge(Protocol):
         ...
 
     def contact_rows(self, points: Points) -> ContactRows:
-        """Contact rows at points on the deck; ``ValueError`` for points off it."""
+        """Contact rows at points on the deck; ``ValueError`` for points off it
+        (:class:`OffDeck` for points inside the deck's x range that miss its surface)."""
         ...
 
     def operator(self, points: Points, quantity: str) -> sp.csr_matrix:

@@ -1,4 +1,5 @@
-"""``vbi modes BRIDGE [-n N] [--json]``: natural frequencies of a bridge."""
+"""``vbi modes BRIDGE [-n N] [--json] [--export FILE]``: natural frequencies of a bridge, and
+its modes written as a mode file (docs/modal.md)."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ import argparse
 
 import numpy as np
 
-from vbi.bridge import build_bridge
-from vbi.bridge.damping import modal_damping_ratios
+from vbi.bridge.modal import export_modes, modal_damping
+from vbi.bridge.registry import build_bridge
 from vbi.checks import load_bridge
 from vbi.commands._common import format_table, print_json
 from vbi.errors import InputError, Problem
@@ -33,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("bridge", metavar="BRIDGE", help="a library name (ss-25m) or a YAML file")
     p.add_argument("-n", type=_positive_int, default=6, help="number of modes (default 6)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--export",
+        metavar="FILE",
+        help="write the n modes as a mode file (.xdmf or .vtu) and a kind: modal bridge YAML "
+        "beside it (docs/modal.md)",
+    )
     p.set_defaults(func=run)
 
 
@@ -43,19 +50,27 @@ def _summary(args: argparse.Namespace) -> dict:
             Problem(args.bridge, (), f"-n {args.n} exceeds the number of DOFs ({bridge.ndof})")
         )
     modes = bridge.modes(args.n)
-    alpha, beta = bridge.rayleigh
-    ratios = modal_damping_ratios(alpha, beta, modes.angular_frequencies)
-    return {
-        "bridge": bridge.name,
-        "length_m": bridge.length,
-        "spans_m": list(bridge.spec.spans),
-        "elements": bridge.n_elements,
-        "dofs": bridge.ndof,
-        "total_mass_kg": bridge.total_mass,
-        "rayleigh": {"alpha_per_s": alpha, "beta_s": beta},
-        "frequencies_hz": modes.frequencies_hz,
-        "damping_ratios": ratios,
-    }
+    ratios = modal_damping(bridge, modes.shapes, modes.angular_frequencies)
+    out = {"bridge": bridge.name, "length_m": bridge.length}
+    spec = getattr(bridge, "spec", None)
+    if getattr(spec, "spans", None) is not None:  # the beam's own figures
+        alpha, beta = bridge.rayleigh
+        out.update(
+            spans_m=list(spec.spans),
+            elements=bridge.n_elements,
+            total_mass_kg=bridge.total_mass,
+            rayleigh={"alpha_per_s": alpha, "beta_s": beta},
+        )
+    out.update(dofs=bridge.ndof, frequencies_hz=modes.frequencies_hz, damping_ratios=ratios)
+    if args.export:
+        try:
+            files = export_modes(bridge, args.n, args.export)
+        except (OSError, ValueError) as exc:
+            raise InputError(
+                Problem("--export", (), f"cannot write {args.export}: {exc}")
+            ) from None
+        out["exported"] = list(files)
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -63,16 +78,22 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(summary)
         return 0
-    spans = " + ".join(f"{s:g}" for s in summary["spans_m"])
-    print(f"bridge {summary['bridge']}: length {summary['length_m']:g} m (spans {spans} m)")
-    print(
-        f"{summary['elements']} elements, {summary['dofs']} DOFs, "
-        f"total mass {summary['total_mass_kg']:.6g} kg"
-    )
+    if "spans_m" in summary:
+        spans = " + ".join(f"{s:g}" for s in summary["spans_m"])
+        print(f"bridge {summary['bridge']}: length {summary['length_m']:g} m (spans {spans} m)")
+        print(
+            f"{summary['elements']} elements, {summary['dofs']} DOFs, "
+            f"total mass {summary['total_mass_kg']:.6g} kg"
+        )
+    else:
+        print(f"bridge {summary['bridge']}: length {summary['length_m']:g} m")
+        print(f"{summary['dofs']} DOFs (modal coordinates)")
     freqs = np.asarray(summary["frequencies_hz"])
     rows = [
         (k + 1, f, 2 * np.pi * f, 1 / f if f > 0 else float("inf"), 100 * z)
         for k, (f, z) in enumerate(zip(freqs, summary["damping_ratios"], strict=True))
     ]
     print(format_table(["mode", "f [Hz]", "omega [rad/s]", "T [s]", "damping [%]"], rows))
+    for path in summary.get("exported", ()):
+        print(f"wrote {path}")
     return 0

@@ -24,20 +24,38 @@ mode file has no parent, so its damping is given here (``ratio``, default 0).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import field_validator, model_validator
 
-from vbi.spec import Finite, Fraction, Positive, PositiveInt, Spec, bad
+from vbi.spec import Finite, Positive, PositiveInt, Spec, bad
 
 __all__ = ["ModalDamping", "ModalSpec", "modal_spec_from"]
 
 
 class ModalDamping(Spec):
-    """Modal damping ratios: one for every mode, or one per mode (fractions of critical)."""
+    """Modal damping ratios ζ >= 0 (fractions of critical): one for every mode, or a list of
+    one per mode (ζ >= 1, overdamped, occurs for high modes under Rayleigh damping)."""
 
-    ratio: Fraction(0.0, 1.0, open_high=True) | tuple[Fraction(0.0, 1.0, open_high=True), ...]
+    ratio: Any
+
+    @field_validator("ratio", mode="plain")
+    @classmethod
+    def _ratios(cls, value: Any) -> float | tuple[float, ...]:
+        def number(v: Any, where: str) -> float:
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise bad("{where}expected a finite number, got {v!r}", where=where, v=v)
+            if v < 0:
+                raise bad("{where}must be >= 0 (fraction of critical), got {v}", where=where, v=v)
+            return float(v)
+
+        if isinstance(value, list | tuple):
+            if not value:
+                raise bad("expected a ratio or a list of one ratio per mode, got an empty list")
+            return tuple(number(v, f"entry {i}: ") for i, v in enumerate(value))
+        return number(value, "")
 
 
 class ModalSpec(Spec):
