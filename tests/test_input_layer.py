@@ -48,10 +48,12 @@ def test_a_bridge_without_kind_is_a_beam():
 def test_an_unknown_bridge_kind_names_the_key_and_the_known_kinds():
     (message,) = problems("kind: grillage\n" + BEAM)
     assert message == (
-        "bridges/x.yaml: kind: unknown bridge kind 'grillage'; expected one of: beam, modal (line 1)"
+        "bridges/x.yaml: kind: unknown bridge kind 'grillage'; "
+        "expected one of: beam, modal (line 1)"
     )
     (message,) = problems("kind: bem\n" + BEAM)
-    assert "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam, modal" in message
+    expected = "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam, modal"
+    assert expected in message
 
 
 def test_an_unknown_bridge_kind_in_a_case_is_at_bridge_kind(tmp_path, capsys):

@@ -72,6 +72,8 @@ class SensorResult:
     def summary(self) -> dict[str, Any]:
         out: dict[str, Any] = {"x_m": self.x}
         for q in QUANTITIES:
+            if q.key not in self.histories:  # a field the bridge model does not offer
+                continue
             if q.summary == "daf":
                 dyn, st, ratio = daf(self.histories[q.key], self.histories[static_key(q.key)])
                 u = q.summary_unit

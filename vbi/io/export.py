@@ -212,6 +212,8 @@ def sensor_table(results: Results) -> str:
     header, columns = ["time [s]"], [results.t]
     for s in results.sensors:
         for key, units, _, _ in SENSOR_QUANTITIES:
+            if key not in s.histories:  # a field the bridge model does not offer
+                continue
             header.append(f"{s.name} {key.replace('_', ' ')} [{units}]")
             columns.append(s.histories[key])
     return _table(header, columns)

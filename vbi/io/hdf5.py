@@ -170,6 +170,8 @@ def _write_sensors(f, r: Results, time) -> None:
     dataset(g, "x", [s.x for s in r.sensors], "m", dims=(name,), description="sensor positions")
     n_t = r.t.size
     for key, units, positive, text in SENSOR_QUANTITIES:
+        if r.sensors and key not in r.sensors[0].histories:  # a field the model lacks
+            continue
         values = np.stack([s.histories[key] for s in r.sensors], axis=1) if r.sensors else []
         values = np.asarray(values, float).reshape(n_t, len(r.sensors))
         dataset(g, key, values, units, dims=(time, name), description=text, positive=positive)

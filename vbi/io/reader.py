@@ -81,8 +81,11 @@ def load_results(path: str | os.PathLike) -> Results:
 def _read(f: h5py.File, path: Path) -> Results:
     a = f.attrs
     s, w, b = f["sensors"], f["wheels"], f["bridge"]
+    # a bridge model that does not offer a field (a mode file without moments) has no
+    # dataset for it
+    stored = [q.key for q in SENSOR_QUANTITIES if q.key in s]
     sensors = tuple(
-        SensorResult(name, float(s["x"][j]), {q.key: s[q.key][:, j] for q in SENSOR_QUANTITIES})
+        SensorResult(name, float(s["x"][j]), {key: s[key][:, j] for key in stored})
         for j, name in enumerate(read_strings(s["sensor"]))
     )
     wheels = tuple(
