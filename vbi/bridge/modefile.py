@@ -414,6 +414,9 @@ def write_mode_file(
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}-", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     tmp = Path(tmp)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would make the file private
     try:
         if path.suffix == ".xdmf":
             # the heavy data go to <name>.h5, referred to by name from the XDMF file
