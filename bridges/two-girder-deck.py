@@ -3,14 +3,15 @@ two-girder composite deck, computed here by a grillage independent of vbi's beam
 
 The deck (SI units): a simply supported span L = 20 m, two steel-concrete girders at
 y = ±1.75 m (EI = 6.0e9 N m² each, GJ = 2.0e8 N m², 3600 kg/m each with the slab above
-them), a 0.25 m concrete slab between them (E = 35 GPa, ν = 0.2, 2400 kg/m³), diaphragms at the supports (no twist there). The grillage: longitudinal members on
-five lines y = −1.75, −0.875, 0, 0.875, 1.75 m (the girders on the edge lines, slab strips
-inside) and transverse slab strips at every node, 40 bays along x. Node DOFs are (w, ∂w/∂y,
-∂w/∂x); each member is a Hermite beam (bending: w and the slope along it, consistent mass) with
-linear torsion on the slope across it (GJ/L). Supports: w = 0 and no twist (∂w/∂y = 0) at
-x = 0 and x = L. The lowest 12 modes (``scipy.linalg.eigh``), mass-normalised, are written on
-the grillage's nodes as a quad mesh of the deck (docs/modal.md). Check: the first (bending) mode is the beam's π/(2L²) √(EI/m) of the whole
-section to 0.2 % (printed).
+them), a 0.25 m concrete slab between them (E = 35 GPa, ν = 0.2, 2400 kg/m³), diaphragms at
+the supports (no twist there). The grillage: longitudinal members on five lines
+y = −1.75, −0.875, 0, 0.875, 1.75 m (the girders on the edge lines, slab strips inside) and
+transverse slab strips at every node, 40 bays along x. Node DOFs are (w, ∂w/∂y, ∂w/∂x); each
+member is a Hermite beam (bending: w and the slope along it, consistent mass) with linear
+torsion on the slope across it (GJ/L). Supports: w = 0 and no twist (∂w/∂y = 0) at x = 0 and
+x = L. The lowest 12 modes (``scipy.linalg.eigh``), mass-normalised, are written on the
+grillage's nodes as a quad mesh of the deck (docs/modal.md). Check: the first (bending) mode
+is the beam's π/(2L²) √(EI/m) of the whole section to 0.2 % (printed).
 
     python bridges/two-girder-deck.py      # rewrites the two files beside this script
 """
@@ -35,13 +36,30 @@ N_MODES = 12
 def hermite(EI: float, GJ: float, m: float, h: float) -> tuple[np.ndarray, np.ndarray]:
     """K, M (6 × 6) of a member on (w1, s1, t1, w2, s2, t2): s the slope along it, t the slope
     across it (twist)."""
-    kb = EI / h**3 * np.array(
-        [[12, 6 * h, -12, 6 * h], [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-         [-12, -6 * h, 12, -6 * h], [6 * h, 2 * h * h, -6 * h, 4 * h * h]]
+    kb = (
+        EI
+        / h**3
+        * np.array(
+            [
+                [12, 6 * h, -12, 6 * h],
+                [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                [-12, -6 * h, 12, -6 * h],
+                [6 * h, 2 * h * h, -6 * h, 4 * h * h],
+            ]
+        )
     )
-    mb = m * h / 420 * np.array(
-        [[156, 22 * h, 54, -13 * h], [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-         [54, 13 * h, 156, -22 * h], [-13 * h, -3 * h * h, -22 * h, 4 * h * h]]
+    mb = (
+        m
+        * h
+        / 420
+        * np.array(
+            [
+                [156, 22 * h, 54, -13 * h],
+                [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                [54, 13 * h, 156, -22 * h],
+                [-13 * h, -3 * h * h, -22 * h, 4 * h * h],
+            ]
+        )
     )
     K, M = np.zeros((6, 6)), np.zeros((6, 6))
     b = [0, 1, 3, 4]
@@ -91,8 +109,11 @@ def grillage():
     free = np.setdiff1d(np.arange(n), fixed)
     Kf, Mf = K[np.ix_(free, free)], M[np.ix_(free, free)]
     # the slab strips carry no mass of their own: give the cross slopes a small rotary inertia
-    values, vectors = la.eigh(Kf, Mf + 1e-9 * np.diag(np.diag(Mf).max() * np.ones(free.size)),
-                              subset_by_index=[0, N_MODES - 1])
+    values, vectors = la.eigh(
+        Kf,
+        Mf + 1e-9 * np.diag(np.diag(Mf).max() * np.ones(free.size)),
+        subset_by_index=[0, N_MODES - 1],
+    )
     shapes = np.zeros((n, N_MODES))
     shapes[free] = vectors / np.sqrt(np.einsum("ij,ij->j", vectors, Mf @ vectors))
     w = shapes[0::3]
@@ -100,8 +121,7 @@ def grillage():
     X, YY = np.meshgrid(x, Y, indexing="ij")
     points = np.column_stack([X.ravel(), YY.ravel(), np.zeros(X.size)])
     quads = np.column_stack(
-        [node[:-1, :-1].ravel(), node[1:, :-1].ravel(), node[1:, 1:].ravel(),
-         node[:-1, 1:].ravel()]
+        [node[:-1, :-1].ravel(), node[1:, :-1].ravel(), node[1:, 1:].ravel(), node[:-1, 1:].ravel()]
     )
     return points, quads, w, np.sqrt(values) / (2 * np.pi)
 

@@ -65,7 +65,17 @@ register_kind(
 register_kind(
     Kind("case", lambda d: "bridge" in d and "vehicles" in d, "vbi.checks:check_case_document")
 )
-register_kind(Kind("bridge", lambda d: "spans" in d, "vbi.checks:check_bridge_document"))
+def _is_bridge(data: Mapping[str, Any]) -> bool:
+    """A beam (``spans``) or a document of another registered bridge kind (``kind: modal``);
+    the registry is named by string, as the checks are, so the kinds of bridge stay in
+    :mod:`vbi.input.bridge_kinds` alone."""
+    if "spans" in data:
+        return True
+    kinds = importlib.import_module("vbi.input.bridge_kinds").BRIDGE_KINDS
+    return isinstance(data.get("kind"), str) and data["kind"] in kinds
+
+
+register_kind(Kind("bridge", _is_bridge, "vbi.checks:check_bridge_document"))
 register_kind(
     Kind("vehicle", lambda d: "kind" in d or "tractor" in d, "vbi.checks:check_vehicle_document")
 )
