@@ -348,3 +348,28 @@ def test_a_wheel_path_that_leaves_a_plate_is_an_error_at_the_bridge(tmp_path):
     }
     with pytest.raises(InputError, match=r"bridge.lane: must lie on the deck, y in \[-4, 4\] m"):
         case_from_document(Document(data, "<case>"))
+
+
+def test_modal_runs_march_in_lockstep_as_they_march_alone():
+    from vbi.coupling import march
+    from vbi.coupling.lockstep import march_lockstep
+    from vbi.prepare import prepare
+
+    preps = [
+        prepare(
+            make_case(
+                bridge={"kind": "modal", "of": "ss-25m", "modes": 10},
+                vehicles=[{"model": "5-axle-articulated", "speed": v, "start": -13.0}],
+                road={"profile": "iso8608", "class": "B", "seed": seed},
+                solver={"dt": 1e-3},
+            )
+        )
+        for v, seed in ((20.0, 1), (27.0, 2), (33.0, 3))
+    ]
+    together = march_lockstep([p.system for p in preps])
+    for prep, lock in zip(preps, together, strict=True):
+        alone = march(prep.system, "lagrange")
+        scale = np.abs(alone.state).max(axis=0)
+        assert np.abs(lock.state - alone.state).max(axis=0).max() <= 1e-9 * scale.max()
+        force = np.abs(alone.contact_force).max()
+        assert np.abs(lock.contact_force - alone.contact_force).max() <= 1e-9 * force

@@ -115,4 +115,24 @@ def build_bridge(spec, sensors=None) -> Bridge:
         raise ValueError(
             f"unknown bridge kind {kind!r}; known: {', '.join(BRIDGE_MODELS)}"
         ) from None
-    return builder(spec, None if sensors is None else as_points(sensors))
+    points = None if sensors is None else as_points(sensors)
+    try:  # models are immutable: the runs of a study share one (specs are frozen)
+        key = (kind, spec, None if points is None else points.tobytes())
+        hash(key)
+    except TypeError:
+        return builder(spec, points)
+    model = _MODELS.get(key)
+    if model is None or _BUILDERS.get(key) is not builder:
+        model = builder(spec, points)
+        if len(_MODELS) >= _CACHE_SIZE:
+            oldest = next(iter(_MODELS))
+            del _MODELS[oldest], _BUILDERS[oldest]
+        _MODELS[key], _BUILDERS[key] = model, builder
+    return model
+
+
+#: The last models built, by (kind, spec, sensor points); a mode file is read once per
+#: process and spec (a file rewritten under the same name while a process runs is not seen).
+_MODELS: dict = {}
+_BUILDERS: dict = {}
+_CACHE_SIZE = 8

@@ -146,11 +146,17 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
             bw[:k, b] = b_rows[lo:top]
             e[:k, b] = road[lo:top]
         e[k:, b] = road[-1]
-    # b K̂⁻¹ Bᵀ from the (width n_w)² entries of K̂⁻¹ (symmetric) at the wheels' DOFs
-    flat = dofs.reshape(m, B, width * n_w)
-    a = sh.inverse.take((flat * nb)[..., :, None] + flat[..., None, :])
-    a = a.reshape(m, B, n_w, width, n_w, width)
-    S = np.einsum("mbij,mbijlk,mblk->mbil", bw, a, w, optimize=_PATH)
+    ar = np.arange(nb)
+    if width == nb and ((dofs == ar) | ((w == 0.0) & (bw == 0.0))).all():
+        # rows over every DOF (a modal bridge; zero weights elsewhere): b K̂⁻¹ Bᵀ is two
+        # products with K̂⁻¹, no gather
+        S = np.matmul(bw, np.swapaxes(w @ sh.inverse, -1, -2))
+    else:
+        # b K̂⁻¹ Bᵀ from the (width n_w)² entries of K̂⁻¹ (symmetric) at the wheels' DOFs
+        flat = dofs.reshape(m, B, width * n_w)
+        a = sh.inverse.take((flat * nb)[..., :, None] + flat[..., None, :])
+        a = a.reshape(m, B, n_w, width, n_w, width)
+        S = np.einsum("mbij,mbijlk,mblk->mbil", bw, a, w, optimize=_PATH)
     S += sh.s_const
     if sh.any_force:
         S = S * sh.keep[:, None] + sh.eye_force
