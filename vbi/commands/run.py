@@ -82,7 +82,9 @@ def print_summary(summary: dict, out: Path | None) -> None:
     )
     rows = []
     for name, s in summary["sensors"].items():
-        d, m = s["deflection"], s["moment"]
+        d = s["deflection"]
+        none = {"dynamic_extreme_nm": float("nan"), "static_extreme_nm": float("nan")}
+        m = s.get("moment", {**none, "daf": float("nan")})  # a model without moments
         rows.append(
             [
                 name,
