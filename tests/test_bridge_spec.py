@@ -150,6 +150,11 @@ def test_every_library_bridge_is_valid_and_sourced():
         spec = load_bridge(name)
         assert spec.name == name
         assert len(spec.description) > 80  # says what it is and where the numbers come from
+        if spec.kind != "beam":  # a modal bridge (bridges/two-girder-deck.yaml)
+            from vbi.bridge.registry import build_bridge as build_any
+
+            assert build_any(spec).ndof >= 1
+            continue
         assert len(spec.supports) == len(spec.spans) + 1
         build_bridge(spec)
 

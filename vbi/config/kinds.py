@@ -65,6 +65,8 @@ register_kind(
 register_kind(
     Kind("case", lambda d: "bridge" in d and "vehicles" in d, "vbi.checks:check_case_document")
 )
+
+
 def _is_bridge(data: Mapping[str, Any]) -> bool:
     """A beam (``spans``) or a document of another registered bridge kind (``kind: modal``);
     the registry is named by string, as the checks are, so the kinds of bridge stay in
