@@ -373,3 +373,41 @@ def test_modal_runs_march_in_lockstep_as_they_march_alone():
         assert np.abs(lock.state - alone.state).max(axis=0).max() <= 1e-9 * scale.max()
         force = np.abs(alone.contact_force).max()
         assert np.abs(lock.contact_force - alone.contact_force).max() <= 1e-9 * force
+
+
+def test_a_mode_file_in_other_axes_gives_the_same_crossing(tmp_path):
+    """A plate's mesh rotated by 30° and moved: ``axis`` brings it back to bridge axes."""
+    import meshio
+
+    a, P, v = 20.0, 1.0e5, 15.0
+    path, f, _, _ = plate_mode_file(tmp_path, nx=40, ny=16)
+    mesh = meshio.read(path)
+    angle = np.radians(30.0)
+    d = np.array([np.cos(angle), np.sin(angle)])
+    origin = np.array([250.0, -40.0])
+    p = mesh.points
+    moved = origin + np.outer(p[:, 0], d) + np.outer(p[:, 1], [-d[1], d[0]])
+    write_mode_file(
+        tmp_path / "moved.vtu",
+        np.column_stack([moved, p[:, 2]]),
+        [(c.type, c.data) for c in mesh.cells],
+        np.column_stack([mesh.point_data[f"mode_{i + 1}"] for i in range(f.size)]),
+    )
+    runs = []
+    for file, axis in (
+        (path, None),
+        (tmp_path / "moved.vtu", {"origin": origin.tolist(), "direction": d.tolist()}),
+    ):
+        bridge = {"kind": "modal", "file": str(file), "frequencies_hz": f.tolist(), "lane": 1.0}
+        if axis:
+            bridge["axis"] = axis
+        runs.append(
+            crossing(
+                bridge,
+                vehicles=[{"model": moving_force(P), "speed": v, "start": 0.0}],
+                dt=1e-3,
+                output={"sensors": [{"name": "centre", "x": a / 2}]},
+            )
+        )
+    w0, w1 = (r.sensor("centre").deflection for r in runs)
+    assert np.abs(w1 - w0).max() <= 1e-9 * np.abs(w0).max()

@@ -277,6 +277,11 @@ def build_modal(spec, parent=None) -> ModalBridge:
             name, modes.frequencies_hz, ratios, K, M, C, _Reduced(parent, modes.shapes)
         )
     mesh = read_mode_file(spec.file)
+    axis = getattr(spec, "axis", None)
+    if axis is None:
+        mesh = mesh.in_bridge_axes()
+    else:
+        mesh = mesh.in_bridge_axes(axis.origin, axis.direction)
     freqs = np.asarray(spec.frequencies_hz, float)
     if freqs.size != mesh.n_modes:
         raise ValueError(

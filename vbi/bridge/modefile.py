@@ -90,6 +90,17 @@ class MeshModes:
         out.update({q: FIELDS[q] for q in ("moment", "shear") if q in self.fields})
         return out
 
+    def in_bridge_axes(self, origin=(0.0, 0.0), direction=(1.0, 0.0)) -> MeshModes:
+        """The mesh in bridge coordinates: x along ``direction`` from the deck's first point,
+        y to the left of the axis through ``origin`` (m); fields unchanged (vertical)."""
+        d = np.asarray(direction, float)
+        d = d / np.hypot(*d)
+        rel = self.points[:, :2] - np.asarray(origin, float)
+        x = rel @ d
+        y = rel @ np.array([-d[1], d[0]])
+        points = np.column_stack([x - x.min(), y, self.points[:, 2]])
+        return MeshModes(points, self.cells, self.shapes, self.fields, self.source)
+
     def truncated(self, n: int) -> MeshModes:
         """The first ``n`` modes."""
         return MeshModes(

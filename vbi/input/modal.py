@@ -14,6 +14,7 @@ Two sources of modes (see ``docs/modal.md``)::
     modal_masses: [1.0, ...]                              # kg; default 1 (mass-normalised)
     damping: {ratio: 0.02}                                # or a list, one ratio per mode
     lane: 1.75                                            # m: y of the vehicle's centre line
+    axis: {origin: [0.0, 0.0], direction: [1.0, 0.0]}     # optional: the file's bridge axis
 
 ``of`` is a library name, a path (relative to the referring file) or an inline bridge, as any
 bridge reference; :func:`modal_spec_from` resolves it into the parent's validated spec before
@@ -32,7 +33,7 @@ from pydantic import field_validator, model_validator
 
 from vbi.spec import Finite, Positive, PositiveInt, Spec, bad
 
-__all__ = ["ModalDamping", "ModalSpec", "modal_spec_from"]
+__all__ = ["Axis", "ModalDamping", "ModalSpec", "modal_spec_from"]
 
 
 class ModalDamping(Spec):
@@ -58,6 +59,21 @@ class ModalDamping(Spec):
         return number(value, "")
 
 
+class Axis(Spec):
+    """The bridge's longitudinal axis in a mode file's coordinates (m): x along ``direction``
+    from the deck's first point, y to its left, measured from ``origin``."""
+
+    origin: tuple[Finite("m"), Finite("m")] = (0.0, 0.0)
+    direction: tuple[Finite(""), Finite("")] = (1.0, 0.0)
+
+    @field_validator("direction")
+    @classmethod
+    def _nonzero(cls, value):
+        if value[0] == 0 and value[1] == 0:
+            raise bad("expected a non-zero direction (dx, dy), got (0, 0)")
+        return value
+
+
 class ModalSpec(Spec):
     """A bridge described by its modes (modal mass 1, K = diag ω², C = diag 2ζω).
 
@@ -81,6 +97,8 @@ class ModalSpec(Spec):
     lane : float
         Lateral position (m, positive left) of the vehicles' centre line on a mode file's
         deck: a wheel at lateral offset y runs at ``lane + y``.
+    axis : Axis or None
+        The longitudinal axis in the file's coordinates (default: the file's x axis, y = 0).
     """
 
     kind: Literal["modal"]
@@ -94,6 +112,7 @@ class ModalSpec(Spec):
     modal_masses: tuple[Positive("kg"), ...] | None = None
     damping: ModalDamping | None = None
     lane: Finite("m") = 0.0
+    axis: Axis | None = None
 
     @field_validator("of", mode="plain")
     @classmethod
