@@ -411,3 +411,19 @@ def test_a_mode_file_in_other_axes_gives_the_same_crossing(tmp_path):
         )
     w0, w1 = (r.sensor("centre").deflection for r in runs)
     assert np.abs(w1 - w0).max() <= 1e-9 * np.abs(w0).max()
+
+
+def test_every_coupling_method_takes_a_modal_bridge(tmp_path, capsys):
+    import json
+
+    case = tmp_path / "case.yaml"
+    case.write_text(
+        "name: modal-compare\nbridge: {kind: modal, of: ss-25m, modes: 10}\n"
+        "vehicles: [{model: 2-axle-rigid, speed: 20.0, start: -6.0}]\n"
+        "road: {profile: iso8608, class: B, seed: 3}\nsolver: {dt: 1.0e-3}\n"
+    )
+    assert main(["compare", str(case), "--json"]) == 0
+    methods = json.loads(capsys.readouterr().out)["methods"]
+    for name in ("iterative", "coupled", "iterative-history"):
+        diff = methods[name]["max_rel_diff"]
+        assert diff["deflection"] < 1e-6 and diff["contact_force"] < 1e-6, (name, diff)
