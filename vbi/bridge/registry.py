@@ -56,13 +56,35 @@ def _beam_problems(spec) -> list[tuple[tuple, str]]:
     return []
 
 
+def _modal(spec, sensors: np.ndarray | None) -> Bridge:
+    """A bridge in modal coordinates: a vbi bridge reduced to its modes, or a mode file."""
+    from vbi.bridge.modal import build_modal
+
+    parent = None if spec.of is None else build_bridge(spec.of, sensors)
+    return build_modal(spec, parent)
+
+
+def _modal_problems(spec) -> list[tuple[tuple, str]]:
+    """The parent's problems (at ``of``), then those of the modes."""
+    from vbi.bridge.modal import modal_problems
+
+    if spec.of is not None:
+        problems = [(("of", *path), message) for path, message in model_problems(spec.of)]
+        if problems:
+            return problems
+    return modal_problems(spec, None if spec.of is None else build_bridge(spec.of))
+
+
 #: Bridge models by ``spec.kind``.
-BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam}
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal}
 
 #: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
 #: the input layer accepted, found without building the whole model (kinds without an entry
 #: report their problems when they are built).
-BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {"beam": _beam_problems}
+BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {
+    "beam": _beam_problems,
+    "modal": _modal_problems,
+}
 
 
 def model_problems(spec) -> list[tuple[tuple, str]]:
@@ -93,4 +115,24 @@ def build_bridge(spec, sensors=None) -> Bridge:
         raise ValueError(
             f"unknown bridge kind {kind!r}; known: {', '.join(BRIDGE_MODELS)}"
         ) from None
-    return builder(spec, None if sensors is None else as_points(sensors))
+    points = None if sensors is None else as_points(sensors)
+    try:  # models are immutable: the runs of a study share one (specs are frozen)
+        key = (kind, spec, None if points is None else points.tobytes())
+        hash(key)
+    except TypeError:
+        return builder(spec, points)
+    model = _MODELS.get(key)
+    if model is None or _BUILDERS.get(key) is not builder:
+        model = builder(spec, points)
+        if len(_MODELS) >= _CACHE_SIZE:
+            oldest = next(iter(_MODELS))
+            del _MODELS[oldest], _BUILDERS[oldest]
+        _MODELS[key], _BUILDERS[key] = model, builder
+    return model
+
+
+#: The last models built, by (kind, spec, sensor points); a mode file is read once per
+#: process and spec (a file rewritten under the same name while a process runs is not seen).
+_MODELS: dict = {}
+_BUILDERS: dict = {}
+_CACHE_SIZE = 8
