@@ -152,7 +152,7 @@ def test_positions_off_the_bridge_are_errors():
         with pytest.raises(ValueError, match="on the bridge"):
             bridge.interpolation(x)
     with pytest.raises(ValueError, match="quantity"):
-        bridge.operator([1.0], "curvature")
+        bridge.operator([1.0], "twist")
     with pytest.raises(ValueError, match="forces"):
         bridge.load_vector([1.0, 2.0], [1.0])
 

@@ -244,6 +244,7 @@ def test_the_beam_implements_the_protocol(prep):
         bridge.contact_rows(pts[:1])
     assert dict(bridge.quantities) == {
         "deflection": "m", "rotation": "rad", "moment": "N m", "shear": "N",
+        "reaction": "N", "curvature": "1/m",
     }  # fmt: skip
     assert bridge.default_sensors() == (("midspan", (12.5, 0.0)),)
     from vbi.io.layout import node_dof_map

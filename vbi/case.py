@@ -94,10 +94,15 @@ class SolverSpec(Spec):
 
 
 class SensorSpec(Spec):
-    """A point of the bridge where responses are recorded."""
+    """A point of the bridge where responses are recorded.
+
+    ``fibre_z`` (m, up from the neutral axis; the soffit is negative) adds the bending strain
+    −z M/EI there (tension positive). The reaction is recorded at sensors on a support.
+    """
 
     name: Annotated[str, Field(min_length=1)]
     x: Finite("m")
+    fibre_z: Finite("m") | None = None
 
 
 class OutputSpec(Spec):

@@ -42,6 +42,11 @@ class SensorQuantity(NamedTuple):
         or ``"max_abs"`` (largest magnitude); None for nothing.
     summary_unit : str
         Unit suffix of the summary keys (``dynamic_extreme_m``, ``max_abs_m_s2``).
+    envelope : bool
+        Recorded along the whole bridge (extremes at every node, ``Results.envelope``).
+    per_sensor : str or None
+        A sensor parameter the quantity needs: ``"fibre"`` (strain = −z κ with the sensor's
+        ``fibre_z``; NaN at sensors without one).
     """
 
     key: str
@@ -53,6 +58,8 @@ class SensorQuantity(NamedTuple):
     static: str | None = None
     summary: str | None = None
     summary_unit: str = ""
+    envelope: bool = False
+    per_sensor: str | None = None
 
 
 #: Every sensor quantity, in the order they are stored.
@@ -67,6 +74,7 @@ QUANTITIES: tuple[SensorQuantity, ...] = (
         static="quasi-static deflection under the static wheel loads",
         summary="daf",
         summary_unit="m",
+        envelope=True,
     ),
     SensorQuantity("rotation", "rotation", 0, "rad", "counterclockwise", "rotation dw/dx"),
     SensorQuantity(
@@ -79,8 +87,20 @@ QUANTITIES: tuple[SensorQuantity, ...] = (
         static="quasi-static moment under the static wheel loads",
         summary="daf",
         summary_unit="nm",
+        envelope=True,
     ),
-    SensorQuantity("shear", "shear", 0, "N", None, "shear force"),
+    SensorQuantity(
+        "shear",
+        "shear",
+        0,
+        "N",
+        "dM/dx",
+        "shear force V = dM/dx, dynamic (static part included); V(x+) at a wheel on the point",
+        static="quasi-static shear under the static wheel loads",
+        summary="daf",
+        summary_unit="n",
+        envelope=True,
+    ),
     SensorQuantity(
         "acceleration",
         "deflection",
@@ -90,6 +110,29 @@ QUANTITIES: tuple[SensorQuantity, ...] = (
         "vertical acceleration",
         summary="max_abs",
         summary_unit="m_s2",
+    ),
+    SensorQuantity(
+        "reaction",
+        "reaction",
+        0,
+        "N",
+        "up",
+        "support reaction (force of the support on the deck); NaN off a support",
+        static="quasi-static support reaction under the static wheel loads",
+        summary="daf",
+        summary_unit="n",
+    ),
+    SensorQuantity(
+        "strain",
+        "curvature",
+        0,
+        "1",
+        "tension",
+        "bending strain -z M/EI at the sensor's fibre_z; NaN without one",
+        static="quasi-static bending strain under the static wheel loads",
+        summary="daf",
+        summary_unit="strain",
+        per_sensor="fibre",
     ),
 )
 

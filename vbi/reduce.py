@@ -28,8 +28,16 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from vbi.bridge.protocol import recovery_of
 from vbi.quantities import QUANTITIES, SensorQuantity, static_key
-from vbi.results import Results, SensorResult, WheelInfo, lift_off_events
+from vbi.results import (
+    Envelope,
+    EnvelopeQuantity,
+    Results,
+    SensorResult,
+    WheelInfo,
+    lift_off_events,
+)
 
 __all__ = ["MarchRecord", "Reducer", "SensorOperators", "reduce_results", "sensor_points"]
 
@@ -82,7 +90,12 @@ def sensor_points(sensors) -> np.ndarray:
 
 
 class SensorOperators:
-    """The sensor operators of one bridge and one set of sensors, stacked for products.
+    """The field recoveries of one bridge at one set of points, stacked for products.
+
+    Every quantity is affine in the state and the wheel forces
+    (:class:`~vbi.bridge.protocol.FieldRecovery`): one sparse stack acts on the flattened
+    state ``[u, u̇, ü]`` of a step (rows of quantity ``key`` at :attr:`rows` ``[key]``), and
+    :meth:`load_table` gives the wheel-force part for a run's prescribed wheel positions.
 
     Parameters
     ----------
@@ -97,23 +110,102 @@ class SensorOperators:
         offered = getattr(bridge, "quantities", None)
         self.quantities = tuple(q for q in quantities if offered is None or q.field in offered)
         self.n_sensors = n_s = len(points)
-        fields = {q.field: bridge.operator(points, q.field) for q in self.quantities}
-        #: time derivative -> stacked rows (n_q n_s, ndof), sparse (each row sums its few
-        #: non-zeros in the order of the bridge's operator, as a solo product would)
-        self.stack: dict[int, sp.csr_matrix] = {}
-        #: quantity key -> (time derivative, rows of the stack)
-        self.rows: dict[str, tuple[int, slice]] = {}
-        for d in sorted({q.time_derivative for q in self.quantities}):
-            mine = [q for q in self.quantities if q.time_derivative == d]
-            self.stack[d] = sp.vstack([fields[q.field] for q in mine], format="csr")
-            for i, q in enumerate(mine):
-                self.rows[q.key] = (d, slice(i * n_s, (i + 1) * n_s))
+        nb = bridge.ndof
+        self.recoveries = {q.field: recovery_of(bridge, points, q.field) for q in self.quantities}
+        blocks, self.rows, self.defined = [], {}, {}
+        for i, q in enumerate(self.quantities):
+            r = self.recoveries[q.field]
+            if q.time_derivative == 0:
+                parts = [r.displacement, r.velocity, r.acceleration]
+            elif r.velocity.nnz or r.acceleration.nnz:
+                raise ValueError(f"{q.key}: the field {q.field!r} is not linear in u alone")
+            else:
+                zero = sp.csr_matrix((n_s, nb))
+                parts = [zero] * q.time_derivative + [r.displacement] + [zero] * (2 - q.time_derivative)
+            blocks.append(sp.hstack(parts, format="csr"))
+            self.rows[q.key] = slice(i * n_s, (i + 1) * n_s)
+            self.defined[q.key] = np.asarray(r.defined, bool)
+        #: stacked rows (n_q n_s, 3 ndof) on the flattened state [u, u̇, ü]
+        self.stack = sp.vstack(blocks, format="csr") if blocks else sp.csr_matrix((0, 3 * nb))
+        self.n_rows = self.stack.shape[0]
         static = [q for q in self.quantities if q.static is not None]
         self.influence: dict[str, np.ndarray] = {}
         if static:
             lu = spla.splu(bridge.K.tocsc())
-            for q in static:  # K⁻¹ opᵀ (ndof, n_s)
-                self.influence[q.key] = lu.solve(np.asarray(fields[q.field].T.todense()))
+            for q in static:  # K⁻¹ R_uᵀ (ndof, n_s): nodal-exact statics of a beam
+                R_u = self.recoveries[q.field].displacement
+                self.influence[q.key] = lu.solve(np.asarray(R_u.T.todense()))
+
+    def load_table(self, x: np.ndarray, on: np.ndarray) -> LoadTable:
+        """The wheel-force coefficients of every quantity for wheel positions ``x`` (n_t, n_w)."""
+        n_t, n_w = x.shape
+        flat = np.where(on, x, np.nan).ravel()
+        keep = np.isfinite(flat)
+        points = flat[keep]
+        index = np.flatnonzero(keep)
+        t, w, row, val = [], [], [], []
+        for q in self.quantities:
+            if q.time_derivative != 0:
+                continue
+            g = self.recoveries[q.field].loads(points).tocoo()
+            if g.nnz == 0:
+                continue
+            col = index[g.col]
+            t.append(col // n_w)
+            w.append(col % n_w)
+            row.append(self.rows[q.key].start + g.row)
+            val.append(g.data)
+        return LoadTable.of(t, w, row, val, self.n_rows)
+
+    def static(self, key: str, c, loads: np.ndarray, table: LoadTable) -> np.ndarray:
+        """Static history (n_t, n_s) of ``key`` under the static wheel loads (N, compression +)."""
+        infl = self.influence[key]
+        n_t = c.x.shape[0]
+        out = np.empty((n_t, self.n_sensors))
+        step = max(1, 2**20 // max(1, c.w.shape[1] * c.w.shape[2] * self.n_sensors))
+        for lo in range(0, n_t, step):
+            hi = min(n_t, lo + step)
+            lines = np.einsum("twk,twks->tws", c.w[lo:hi], infl[c.dofs[lo:hi]])
+            out[lo:hi] = -np.einsum("tws,w->ts", lines, loads)
+        rows = self.rows[key]
+        out -= table.apply_static(loads, n_t, rows)
+        return out
+
+
+@dataclass(frozen=True)
+class LoadTable:
+    """Wheel-force coefficients as triplets sorted by step: ``value[t, row] += val F[t, w]``."""
+
+    t: np.ndarray
+    w: np.ndarray
+    row: np.ndarray
+    val: np.ndarray
+    n_rows: int
+
+    @classmethod
+    def of(cls, t, w, row, val, n_rows: int) -> LoadTable:
+        if not t:
+            e = np.zeros(0, np.intp)
+            return cls(e, e, e, np.zeros(0), n_rows)
+        t, w, row, val = (np.concatenate(a) for a in (t, w, row, val))
+        order = np.argsort(t, kind="stable")
+        return cls(t[order], w[order], row[order], val[order], n_rows)
+
+    def apply(self, lo: int, k: int, up: np.ndarray) -> np.ndarray:
+        """(k, n_rows): the load part at steps lo … lo + k − 1 of upward forces ``up`` (k, n_w)."""
+        a, b = np.searchsorted(self.t, [lo, lo + k])
+        t = self.t[a:b] - lo
+        flat = t * self.n_rows + self.row[a:b]
+        vals = self.val[a:b] * up[t, self.w[a:b]]
+        return np.bincount(flat, weights=vals, minlength=k * self.n_rows).reshape(k, self.n_rows)
+
+    def apply_static(self, loads: np.ndarray, n_t: int, rows: slice) -> np.ndarray:
+        """(n_t, rows): Σ val P_w of the rows ``rows`` (P compression +: the negated part)."""
+        sel = (self.row >= rows.start) & (self.row < rows.stop)
+        n = rows.stop - rows.start
+        flat = self.t[sel] * n + (self.row[sel] - rows.start)
+        vals = self.val[sel] * loads[self.w[sel]]
+        return np.bincount(flat, weights=vals, minlength=n_t * n).reshape(n_t, n)
 
 
 def _key(prep) -> tuple:
@@ -134,9 +226,16 @@ class Reducer:
         What to record at the sensors (default :data:`vbi.quantities.QUANTITIES`).
     """
 
-    def __init__(self, preps: Sequence, histories: bool = True, quantities=QUANTITIES):
+    def __init__(
+        self,
+        preps: Sequence,
+        histories: bool = True,
+        quantities=QUANTITIES,
+        envelopes: bool | None = None,
+    ):
         self.preps = list(preps)
         self.histories = histories
+        self.envelopes = histories if envelopes is None else envelopes
         bridge = self.preps[0].bridge
         self.nb = nb = bridge.ndof
         shared: dict[tuple, SensorOperators] = {}
@@ -146,10 +245,22 @@ class Reducer:
             if key not in shared:
                 shared[key] = SensorOperators(bridge, sensor_points(p.sensors), quantities)
             self.ops.append(shared[key])
-        self.dyn = [
-            {d: np.empty((len(p.contact.t), s.shape[0])) for d, s in ops.stack.items()}
+        self.tables = [
+            ops.load_table(p.contact.x, p.contact.on_bridge)
             for p, ops in zip(self.preps, self.ops, strict=True)
         ]
+        # the envelope along the bridge: every point of the export mesh
+        self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
+        self.env_ops = SensorOperators(
+            bridge, self.env_points, [q for q in quantities if q.envelope]
+        )
+        self.env_tables = [
+            self.env_ops.load_table(p.contact.x, p.contact.on_bridge) for p in self.preps
+        ]
+        n_env = self.env_ops.n_rows
+        self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
+        self.env_min = [np.full(n_env, np.inf) for _ in self.preps]
+        self.dyn = [np.empty((len(p.contact.t), ops.n_rows)) for p, ops in zip(self.preps, self.ops, strict=True)]
         self.force = [np.empty((len(p.contact.t), p.system.n_wheels)) for p in self.preps]
         self.bridge_out: list = [None] * len(self.preps)
         self.vehicle: list = [None] * len(self.preps)
@@ -170,8 +281,21 @@ class Reducer:
             k = min(n_t, lo + len(states)) - lo
             if k <= 0:
                 continue
-            for d, stack in self.ops[b].stack.items():
-                self.dyn[b][d][lo : lo + k] = (stack @ states[:k, b, d, :nb].T).T
+            flat = states[:k, b, :, :nb].reshape(k, 3 * nb)
+            up = -forces[:k, b]  # upward forces on the deck
+            ops = self.ops[b]
+            if ops.n_rows:
+                values = (ops.stack @ flat.T).T
+                table = self.tables[b]
+                if table.t.size:
+                    values += table.apply(lo, k, up)
+                self.dyn[b][lo : lo + k] = values
+            if self.envelopes and self.env_ops.n_rows:
+                env = (self.env_ops.stack @ flat.T).T
+                if self.env_tables[b].t.size:
+                    env += self.env_tables[b].apply(lo, k, up)
+                np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
+                np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
             whole = lo == 0 and k == n_t  # the whole run at once: keep views, copy nothing
             if whole:
                 self.force[b] = forces[:, b]
@@ -204,15 +328,43 @@ class Reducer:
         loads = _static_loads(p)
         histories: dict[str, np.ndarray] = {}
         for q in ops.quantities:
-            d, rows = ops.rows[q.key]
-            histories[q.key] = dyn[d][:, rows]
+            values = dyn[:, ops.rows[q.key]]
+            undefined = ~ops.defined[q.key]
+            if undefined.any():
+                values = values.copy()
+                values[:, undefined] = np.nan
+            histories[q.key] = values
             if q.static is not None:
-                lines = np.einsum("twk,twks->tws", c.w, ops.influence[q.key][c.dofs])
-                histories[static_key(q.key)] = -np.einsum("tws,w->ts", lines, loads)
+                static = ops.static(q.key, c, loads, self.tables[b])
+                static[:, undefined] = np.nan
+                histories[static_key(q.key)] = static
+        fibre = _fibres(p)
+        for q in ops.quantities:
+            if q.per_sensor == "fibre":  # strain = −z κ at the sensors that give a fibre z
+                for key in (q.key, static_key(q.key)):
+                    if key in histories:
+                        histories[key] = histories[key] * (-fibre)[None, :]
         return tuple(
             SensorResult(name, _x(where), {k: v[:, j] for k, v in histories.items()})
             for j, (name, where) in enumerate(p.sensors)
         )
+
+    def envelope(self, b: int) -> Envelope:
+        """Extremes along the bridge (export-mesh points) of run ``b``: dynamic ones when the
+        reducer records envelopes, static ones always (exact statics; also the DAF reference)."""
+        p, ops = self.preps[b], self.env_ops
+        loads = _static_loads(p)
+        out = {}
+        for q in ops.quantities:
+            rows = ops.rows[q.key]
+            static = ops.static(q.key, p.contact, loads, self.env_tables[b])
+            dyn_max = dyn_min = None
+            if self.envelopes:
+                dyn_max, dyn_min = self.env_max[b][rows].copy(), self.env_min[b][rows].copy()
+            out[q.key] = EnvelopeQuantity(
+                q.units, dyn_max, dyn_min, static.max(axis=0), static.min(axis=0)
+            )
+        return Envelope(self.env_points[:, 0].copy(), out)
 
     def results(self, b: int, march: MarchRecord, wall: float) -> Results:
         """Results of run ``b`` of the group.
@@ -255,6 +407,7 @@ class Reducer:
             dt=p.dt,
             t=c.t,
             sensors=self._sensors(b),
+            envelope=self.envelope(b),
             wheels=wheels,
             wheel_x=c.x,
             wheel_on_bridge=c.on_bridge,
@@ -285,6 +438,14 @@ class Reducer:
 
 def _x(where) -> float:
     return float(where) if np.ndim(where) == 0 else float(where[0])
+
+
+def _fibres(p) -> np.ndarray:
+    """Fibre distance z (m, up from the neutral axis) of each sensor; NaN where none is given."""
+    given = {s.name: getattr(s, "fibre_z", None) for s in (p.case.output.sensors or ())}
+    return np.array(
+        [np.nan if given.get(name) is None else float(given[name]) for name, _ in p.sensors]
+    )
 
 
 def _static_loads(p) -> np.ndarray:

@@ -19,23 +19,120 @@ import numpy as np
 
 from vbi.quantities import QUANTITIES, static_key
 
-__all__ = ["LiftOff", "Results", "SensorResult", "WheelInfo", "daf", "lift_off_events"]
+__all__ = [
+    "DAF_MIN_STATIC_FRACTION",
+    "Envelope",
+    "EnvelopeQuantity",
+    "LiftOff",
+    "Results",
+    "SensorResult",
+    "WheelInfo",
+    "daf",
+    "daf_undefined",
+    "lift_off_events",
+]
+
+#: A DAF is undefined where the static extreme is below this fraction of the largest static
+#: response of the same quantity anywhere on the bridge (e.g. a moment at a pinned end).
+DAF_MIN_STATIC_FRACTION = 0.01
 
 
 def daf(dynamic: np.ndarray, static: np.ndarray) -> tuple[float, float, float]:
     """(dynamic extreme, static extreme, DAF) in the sense of the static extreme.
 
-    Returns NaNs when the static response is identically zero.
+    Returns NaNs when the static response is identically zero (or undefined).
     """
     static = np.asarray(static, float)
     dynamic = np.asarray(dynamic, float)
-    if static.size == 0 or not np.any(static):
+    if static.size == 0 or not np.any(static) or np.isnan(static).all():
         return float("nan"), float("nan"), float("nan")
-    i = int(np.argmax(np.abs(static)))
+    i = int(np.nanargmax(np.abs(static)))
     sigma = 1.0 if static[i] > 0 else -1.0
-    s_ext = sigma * float(np.max(sigma * static))
-    d_ext = sigma * float(np.max(sigma * dynamic))
+    s_ext = sigma * float(np.nanmax(sigma * static))
+    d_ext = sigma * float(np.nanmax(sigma * dynamic))
     return d_ext, s_ext, d_ext / s_ext
+
+
+def daf_undefined(static_extreme: float, reference: float | None, unit: str) -> str | None:
+    """Why a DAF with this static extreme is undefined (None: it is defined).
+
+    Parameters
+    ----------
+    static_extreme : float
+        The sensor's static extreme.
+    reference : float or None
+        The largest static magnitude of the quantity on the bridge (None: unknown, only a
+        zero static extreme is undefined).
+    unit : str
+    """
+    s = abs(static_extreme)
+    if not np.isfinite(s) or s == 0.0:
+        return "the static response is zero"
+    if reference is not None and np.isfinite(reference) and s < DAF_MIN_STATIC_FRACTION * reference:
+        return (
+            f"the static extreme {static_extreme:.4g} {unit} is below "
+            f"{DAF_MIN_STATIC_FRACTION:.0%} of the largest static response on the bridge "
+            f"({reference:.4g} {unit})"
+        )
+    return None
+
+
+@dataclass(frozen=True)
+class EnvelopeQuantity:
+    """Extremes over time of one quantity at every envelope point.
+
+    Attributes
+    ----------
+    units : str
+    dynamic_max, dynamic_min : ndarray (n,) or None
+        Of the dynamic response (None when not recorded: study summaries).
+    static_max, static_min : ndarray (n,)
+        Of the quasi-static response under the static wheel loads (exact statics).
+    """
+
+    units: str
+    dynamic_max: np.ndarray | None
+    dynamic_min: np.ndarray | None
+    static_max: np.ndarray
+    static_min: np.ndarray
+
+    @property
+    def reference(self) -> float:
+        """Largest static magnitude along the bridge (the DAF's reference)."""
+        if self.static_max.size == 0:
+            return float("nan")
+        return float(max(np.max(np.abs(self.static_max)), np.max(np.abs(self.static_min))))
+
+    def daf(self) -> np.ndarray:
+        """DAF at every point in the sense of its static extreme; NaN where undefined
+        (static extreme below :data:`DAF_MIN_STATIC_FRACTION` of :attr:`reference`)."""
+        if self.dynamic_max is None:
+            return np.full(self.static_max.shape, np.nan)
+        up = np.abs(self.static_max) >= np.abs(self.static_min)
+        s = np.where(up, self.static_max, self.static_min)
+        d = np.where(up, self.dynamic_max, self.dynamic_min)
+        ok = np.abs(s) >= max(DAF_MIN_STATIC_FRACTION * self.reference, 1e-300)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(ok, d / np.where(ok, s, 1.0), np.nan)
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Extremes along the bridge (at the export mesh's points, a beam's nodes).
+
+    Attributes
+    ----------
+    x : ndarray (n,)
+        Positions (m).
+    quantities : dict of str to EnvelopeQuantity
+        ``deflection`` (m, up), ``moment`` (N m, sagging), ``shear`` (N).
+    """
+
+    x: np.ndarray
+    quantities: dict[str, EnvelopeQuantity]
+
+    def __getitem__(self, key: str) -> EnvelopeQuantity:
+        return self.quantities[key]
 
 
 @dataclass(frozen=True)
@@ -69,13 +166,32 @@ class SensorResult:
                 f"sensor {self.name!r} has no history {key!r}; it has {sorted(self.histories)}"
             ) from None
 
-    def summary(self) -> dict[str, Any]:
+    def summary(self, references: dict[str, float] | None = None) -> dict[str, Any]:
+        """Extremes and DAF of each quantity (``references``: the largest static magnitude
+        of each quantity on the bridge; a DAF below the fraction of it is ``None``)."""
         out: dict[str, Any] = {"x_m": self.x}
+        references = references or {}
         for q in QUANTITIES:
+            if q.key not in self.histories:
+                continue
+            if q.summary == "daf" and static_key(q.key) not in self.histories:
+                continue  # a format-1 file: no static reference stored
             if q.summary == "daf":
-                dyn, st, ratio = daf(self.histories[q.key], self.histories[static_key(q.key)])
+                dynamic, static = self.histories[q.key], self.histories[static_key(q.key)]
+                if np.isnan(static).all():
+                    continue  # not defined at this sensor (a reaction off a support)
+                dyn, st, ratio = daf(dynamic, static)
                 u = q.summary_unit
-                out[q.key] = {f"dynamic_extreme_{u}": dyn, f"static_extreme_{u}": st, "daf": ratio}
+                entry: dict[str, Any] = {
+                    f"dynamic_extreme_{u}": dyn,
+                    f"static_extreme_{u}": st,
+                    "daf": ratio,
+                }
+                why = daf_undefined(st, references.get(q.key), q.units)
+                if why is not None:
+                    entry["daf"] = None
+                    entry["daf_undefined"] = why
+                out[q.key] = entry
             elif q.summary == "max_abs":
                 peak = float(np.max(np.abs(self.histories[q.key])))
                 out[q.key] = {f"max_abs_{q.summary_unit}": peak}
@@ -209,6 +325,7 @@ class Results:
     wall_s: float = 0.0
     seeds: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    envelope: Envelope | None = None
 
     @property
     def steps(self) -> int:
@@ -224,6 +341,25 @@ class Results:
             if s.name == name:
                 return s
         raise KeyError(f"no sensor named {name!r}; sensors: {[s.name for s in self.sensors]}")
+
+    def daf_references(self) -> dict[str, float]:
+        """Largest static magnitude of each quantity on the bridge: the envelope's, the
+        largest over the sensors where the envelope does not have it (reactions, strains)."""
+        out: dict[str, float] = {}
+        if self.envelope is not None:
+            out = {k: v.reference for k, v in self.envelope.quantities.items()}
+        for q in QUANTITIES:
+            if q.summary != "daf" or q.key in out:
+                continue
+            peaks = [
+                np.nanmax(np.abs(s.histories[static_key(q.key)]))
+                for s in self.sensors
+                if static_key(q.key) in s.histories
+                and not np.isnan(s.histories[static_key(q.key)]).all()
+            ]
+            if peaks:
+                out[q.key] = float(max(peaks))
+        return out
 
     def wheel_summary(self) -> list[dict[str, Any]]:
         """Per wheel: static load and the extremes of its contact force while on the bridge."""
@@ -254,7 +390,7 @@ class Results:
             "dt_s": self.dt,
             "steps": self.steps,
             "wall_s": self.wall_s,
-            "sensors": {s.name: s.summary() for s in self.sensors},
+            "sensors": {s.name: s.summary(self.daf_references()) for s in self.sensors},
             "wheels": self.wheel_summary(),
             "lift_off": bool(self.lift_off),
             "lift_off_events": [

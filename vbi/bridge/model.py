@@ -39,7 +39,8 @@ from vbi.bridge.damping import rayleigh_coefficients
 from vbi.bridge.element import shape_functions
 from vbi.bridge.mesh import build_mesh
 from vbi.bridge.modes import Modes, natural_modes
-from vbi.bridge.protocol import ContactRows, ExportMesh, Extent, as_points
+from vbi.bridge.protocol import ContactRows, ExportMesh, Extent, FieldRecovery, as_points
+from vbi.bridge.recovery import RECOVERED, beam_recovery
 from vbi.bridge.solvers import banded_or_dense
 from vbi.bridge.supports import free_dof_map, support_springs
 
@@ -57,8 +58,11 @@ QUANTITIES: dict[str, tuple[int, bool, str]] = {
 }
 
 
-#: quantity -> unit, as the protocol's ``Bridge.quantities``.
-_UNITS: Mapping[str, str] = MappingProxyType({q: u for q, (_, _, u) in QUANTITIES.items()})
+#: quantity -> unit, as the protocol's ``Bridge.quantities`` (the interpolated fields and
+#: those recovered from element end forces).
+_UNITS: Mapping[str, str] = MappingProxyType(
+    {**{q: u for q, (_, _, u) in QUANTITIES.items()}, **RECOVERED}
+)
 
 
 def beam_default_sensors(support_x: Any) -> tuple[tuple[str, tuple[float, float]], ...]:
@@ -234,8 +238,10 @@ class Bridge:
         -------
         scipy.sparse.csr_matrix, shape (n, ndof)
         """
+        if quantity in RECOVERED and quantity not in QUANTITIES:
+            return self.recovery(points, quantity).displacement
         if quantity not in QUANTITIES:
-            raise ValueError(f"quantity must be one of {sorted(QUANTITIES)}, got {quantity!r}")
+            raise ValueError(f"quantity must be one of {sorted(_UNITS)}, got {quantity!r}")
         derivative, times_EI, _ = QUANTITIES[quantity]
         e, dofs, weights = self._interpolate(as_points(points)[:, 0], derivative)
         if times_EI:
@@ -246,6 +252,33 @@ class Bridge:
         )
         matrix.eliminate_zeros()
         return matrix
+
+    def recovery(self, points: Any, quantity: str) -> FieldRecovery:
+        """``quantity`` at points, affine in (u, u̇, ü) and the wheel forces.
+
+        Deflection and rotation are the Hermite interpolation (displacement part only);
+        moment, shear, reaction and curvature are recovered from element end forces
+        (:mod:`vbi.bridge.recovery`: exact under static point loads for any mesh; shear
+        V(x⁺) at a force exactly on the point).
+
+        Parameters
+        ----------
+        points : array_like (n, 2) or (n,)
+            Points (x, y) in m, or x; for ``reaction`` support positions.
+        quantity : str
+            One of :attr:`quantities`.
+        """
+        x = as_points(points)[:, 0]
+        if quantity in RECOVERED:
+            return beam_recovery(self, x, quantity)
+        op = self.operator(points, quantity)
+        zero = sp.csr_matrix(op.shape)
+        n = op.shape[0]
+
+        def loads(load_points: Any) -> sp.csr_matrix:
+            return sp.csr_matrix((n, as_points(load_points).shape[0]))
+
+        return FieldRecovery(op, zero, zero, loads, np.ones(n, bool))
 
     def load_vector(self, x: Any, forces: Any) -> np.ndarray:
         """Consistent nodal loads of point forces.

@@ -13,7 +13,7 @@ left); a beam ignores y. Displacements are positive upward (SI units throughout)
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
@@ -23,7 +23,17 @@ import scipy.sparse as sp
 if TYPE_CHECKING:  # typing only: the protocol imports no vbi module at run time
     from vbi.bridge.modes import Modes
 
-__all__ = ["Bridge", "BridgeSolver", "ContactRows", "ExportMesh", "Extent", "Points", "as_points"]
+__all__ = [
+    "Bridge",
+    "BridgeSolver",
+    "ContactRows",
+    "ExportMesh",
+    "Extent",
+    "FieldRecovery",
+    "Points",
+    "as_points",
+    "recovery_of",
+]
 
 #: Points (n, 2): (x, y) in m; y = 0 on a beam (ignored by beams).
 Points = np.ndarray
@@ -53,6 +63,49 @@ class ContactRows(NamedTuple):
     dofs: np.ndarray
     w: np.ndarray
     dw: np.ndarray
+
+
+class FieldRecovery(NamedTuple):
+    """A field at points, affine in the state and in point forces at prescribed positions.
+
+    ``field = displacement @ u + velocity @ u̇ + acceleration @ ü + loads(load_points) @ F``
+    with F the upward forces (N) acting on the deck at ``load_points`` (the wheels: F = −λ,
+    λ the contact force in compression). A field linear in u (a deflection, or any field of a
+    modal bridge) has zero velocity, acceleration and load parts; a beam's internal forces
+    recovered from element end forces (:mod:`vbi.bridge.recovery`) have all four.
+
+    Attributes
+    ----------
+    displacement, velocity, acceleration : scipy.sparse.csr_matrix (n, ndof)
+        Rows on u, u̇ (s) and ü (s²).
+    loads : callable
+        ``loads(points (k, 2) or x (k,)) -> csr (n, k)``: the coefficient of each point force
+        (upward, N) in the field at each of the n points (0 for forces off the deck).
+    defined : ndarray of bool (n,)
+        Where the field exists (a support reaction only at supports); NaN elsewhere.
+    """
+
+    displacement: sp.csr_matrix
+    velocity: sp.csr_matrix
+    acceleration: sp.csr_matrix
+    loads: Callable[[np.ndarray], sp.csr_matrix]
+    defined: np.ndarray
+
+
+def recovery_of(bridge, points, quantity: str) -> FieldRecovery:
+    """The bridge's :class:`FieldRecovery` of ``quantity``; for a model without ``recovery``
+    its ``operator`` as the displacement part (a field linear in u)."""
+    recover = getattr(bridge, "recovery", None)
+    if recover is not None:
+        return recover(points, quantity)
+    op = sp.csr_matrix(bridge.operator(points, quantity))
+    n = op.shape[0]
+    zero = sp.csr_matrix(op.shape)
+
+    def loads(load_points) -> sp.csr_matrix:
+        return sp.csr_matrix((n, len(as_points(load_points))))
+
+    return FieldRecovery(op, zero, zero, loads, np.ones(n, bool))
 
 
 class Extent(NamedTuple):
@@ -163,6 +216,10 @@ class Bridge(Protocol):
     def operator(self, points: Points, quantity: str) -> sp.csr_matrix:
         """R (n, ndof) with R @ u = ``quantity`` at the points."""
         ...
+
+    # Optional: ``recovery(points, quantity) -> FieldRecovery`` for fields that are not linear
+    # in u alone (internal forces from end forces); :func:`recovery_of` falls back to
+    # :meth:`operator`.
 
     def default_sensors(self) -> tuple[tuple[str, tuple[float, float]], ...]:
         """(name, (x, y)) of the sensors used when a case names none."""

@@ -32,7 +32,7 @@ from vbi.io.layout import (
     node_dof_map,
 )
 from vbi.io.reader import file_kind, load_embedded_case, load_results
-from vbi.results import Results
+from vbi.results import DAF_MIN_STATIC_FRACTION, Results
 
 __all__ = [
     "FILE_KEYS",
@@ -89,6 +89,7 @@ def write_results(
         _write_wheels(f, results, time)
         _write_vehicles(f, results, time)
         _write_events(f, results)
+        _write_envelope(f, results)
     return path
 
 
@@ -243,3 +244,27 @@ def _write_events(f, r: Results) -> None:
     dataset(g, "on_bridge", [e.on_bridge for e in ev], "1", dtype=np.uint8)
     if r.iterations is not None:
         dataset(f, "iterations", r.iterations, "1", dtype=np.int64, description="per step")
+
+
+def _write_envelope(f, r: Results) -> None:
+    env = r.envelope
+    if env is None:
+        return
+    g = f.create_group("envelope", track_order=True)
+    g.attrs["daf_min_static_fraction"] = DAF_MIN_STATIC_FRACTION
+    x = dataset(g, "x", env.x, "m", description="positions along the bridge (mesh nodes)")
+    x.make_scale("envelope_x")
+    for key, e in env.quantities.items():
+        q = g.create_group(key)
+        q.attrs["units"] = e.units
+        q.attrs["static_reference"] = e.reference
+        for name, values, text in (
+            ("dynamic_max", e.dynamic_max, "largest dynamic value over time"),
+            ("dynamic_min", e.dynamic_min, "smallest dynamic value over time"),
+            ("static_max", e.static_max, "largest quasi-static value over time"),
+            ("static_min", e.static_min, "smallest quasi-static value over time"),
+        ):
+            if values is not None:
+                dataset(q, name, values, e.units, dims=(x,), description=text)
+        if e.dynamic_max is not None:
+            dataset(q, "daf", e.daf(), "1", dims=(x,), description="DAF; NaN where undefined")

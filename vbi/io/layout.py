@@ -26,7 +26,7 @@ __all__ = [
 ]
 
 FORMAT = "vbi.results"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 KIND = "crossing"
 
 #: Keys that :func:`load_results` adds to ``Results.info`` from the file's metadata; the

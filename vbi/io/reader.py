@@ -12,7 +12,7 @@ import numpy as np
 from vbi.errors import InputError, Problem
 from vbi.io.h5util import from_json, read_strings
 from vbi.io.layout import FORMAT_VERSION, KIND, SENSOR_QUANTITIES
-from vbi.results import LiftOff, Results, SensorResult, WheelInfo
+from vbi.results import Envelope, EnvelopeQuantity, LiftOff, Results, SensorResult, WheelInfo
 
 __all__ = ["file_kind", "load_embedded_case", "load_results"]
 
@@ -82,7 +82,11 @@ def _read(f: h5py.File, path: Path) -> Results:
     a = f.attrs
     s, w, b = f["sensors"], f["wheels"], f["bridge"]
     sensors = tuple(
-        SensorResult(name, float(s["x"][j]), {q.key: s[q.key][:, j] for q in SENSOR_QUANTITIES})
+        SensorResult(
+            name,
+            float(s["x"][j]),
+            {q.key: s[q.key][:, j] for q in SENSOR_QUANTITIES if q.key in s},  # v1: fewer
+        )
         for j, name in enumerate(read_strings(s["sensor"]))
     )
     wheels = tuple(
@@ -152,7 +156,32 @@ def _read(f: h5py.File, path: Path) -> Results:
         wall_s=float(a["wall_s"]),
         seeds=from_json(_text(a["seeds"])),
         info=info,
+        envelope=_envelope(f),
     )
+
+
+def _envelope(f: h5py.File) -> Envelope | None:
+    """The ``/envelope`` group (format 2); None in format 1 files."""
+    if "envelope" not in f:
+        return None
+    g = f["envelope"]
+    out = {}
+    for key in g:
+        if key == "x":
+            continue
+        q = g[key]
+
+        def get(name, q=q):
+            return q[name][()] if name in q else None
+
+        out[key] = EnvelopeQuantity(
+            _text(q.attrs["units"]),
+            get("dynamic_max"),
+            get("dynamic_min"),
+            get("static_max"),
+            get("static_min"),
+        )
+    return Envelope(g["x"][()], out)
 
 
 def load_embedded_case(path: str | os.PathLike):
