@@ -32,7 +32,13 @@ def test_good_case_runs(tmp_path, capsys):
 
     out = json.loads(capsys.readouterr().out)
     assert out["case"] == "t" and out["steps"] > 0
-    assert set(out["sensors"]["midspan"]) == {"x_m", "deflection", "moment", "shear", "acceleration"}
+    assert set(out["sensors"]["midspan"]) == {
+        "x_m",
+        "deflection",
+        "moment",
+        "shear",
+        "acceleration",
+    }
     assert out["sensors"]["midspan"]["deflection"]["daf"] > 1.0
 
 

@@ -5,6 +5,9 @@ extremes of every wheel) that each case of ``cases/`` produced when the baseline
 (December 2026, before the contracts of issue 11 were redrawn; the refactor reproduced them to
 the last bit). A change of the numerics that moves any of them beyond round-off fails here and
 must be explained (and the baselines re-frozen) in the same commit.
+
+Re-frozen for issue 12: moments now come from element end forces (exact statics) and the
+summaries gain the shear DAF; deflections, accelerations and contact forces did not move.
 """
 
 from __future__ import annotations

@@ -121,7 +121,9 @@ class SensorOperators:
                 raise ValueError(f"{q.key}: the field {q.field!r} is not linear in u alone")
             else:
                 zero = sp.csr_matrix((n_s, nb))
-                parts = [zero] * q.time_derivative + [r.displacement] + [zero] * (2 - q.time_derivative)
+                parts = (
+                    [zero] * q.time_derivative + [r.displacement] + [zero] * (2 - q.time_derivative)
+                )
             blocks.append(sp.hstack(parts, format="csr"))
             self.rows[q.key] = slice(i * n_s, (i + 1) * n_s)
             self.defined[q.key] = np.asarray(r.defined, bool)
@@ -138,7 +140,7 @@ class SensorOperators:
 
     def load_table(self, x: np.ndarray, on: np.ndarray) -> LoadTable:
         """The wheel-force coefficients of every quantity for wheel positions ``x`` (n_t, n_w)."""
-        n_t, n_w = x.shape
+        n_w = x.shape[1]
         flat = np.where(on, x, np.nan).ravel()
         keep = np.isfinite(flat)
         points = flat[keep]
@@ -260,7 +262,10 @@ class Reducer:
         n_env = self.env_ops.n_rows
         self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
         self.env_min = [np.full(n_env, np.inf) for _ in self.preps]
-        self.dyn = [np.empty((len(p.contact.t), ops.n_rows)) for p, ops in zip(self.preps, self.ops, strict=True)]
+        self.dyn = [
+            np.empty((len(p.contact.t), ops.n_rows))
+            for p, ops in zip(self.preps, self.ops, strict=True)
+        ]
         self.force = [np.empty((len(p.contact.t), p.system.n_wheels)) for p in self.preps]
         self.bridge_out: list = [None] * len(self.preps)
         self.vehicle: list = [None] * len(self.preps)

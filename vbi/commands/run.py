@@ -93,6 +93,7 @@ def print_summary(summary: dict, out: Path | None) -> None:
                 m["dynamic_extreme_nm"] / 1e3,
                 m["static_extreme_nm"] / 1e3,
                 m["daf"],
+                s.get("shear", {}).get("daf"),
                 s["acceleration"]["max_abs_m_s2"],
             ]
         )
@@ -107,11 +108,16 @@ def print_summary(summary: dict, out: Path | None) -> None:
                 "M dyn [kN m]",
                 "M static [kN m]",
                 "DAF M",
+                "DAF V",
                 "|acc| [m/s2]",
             ],
             rows,
         )
     )
+    for name, s in summary["sensors"].items():
+        for key, q in s.items():
+            if isinstance(q, dict) and q.get("daf_undefined"):
+                print(f"{name}: {key} DAF undefined (-): {q['daf_undefined']}")
     print()
     rows = []
     for w in summary["wheels"]:
