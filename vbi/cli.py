@@ -24,6 +24,7 @@ COMMANDS: tuple[str, ...] = (
     "plot",
     "export",
     "modes",
+    "influence",
     "vehicle",
     "validate",
     "profile",

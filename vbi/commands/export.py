@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--csv",
         metavar="DIR",
-        help="sensors.csv and wheels.csv in DIR (header rows with units)",
+        help="sensors.csv, wheels.csv and envelope.csv in DIR (header rows with units)",
     )
     p.set_defaults(func=run)
 

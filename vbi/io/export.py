@@ -39,7 +39,14 @@ from vbi.io.atomic import atomic_path
 from vbi.io.layout import SENSOR_QUANTITIES
 from vbi.results import Results
 
-__all__ = ["bridge_mesh", "point_data", "write_csv", "write_vtu", "write_xdmf"]
+__all__ = [
+    "bridge_mesh",
+    "envelope_table",
+    "point_data",
+    "write_csv",
+    "write_vtu",
+    "write_xdmf",
+]
 
 
 def bridge_mesh(results: Results) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
@@ -212,8 +219,31 @@ def sensor_table(results: Results) -> str:
     header, columns = ["time [s]"], [results.t]
     for s in results.sensors:
         for key, units, _, _ in SENSOR_QUANTITIES:
+            values = s.histories.get(key)
+            if values is None or np.isnan(values).all():
+                continue  # not in a format-1 file, or undefined here (reaction off a support)
             header.append(f"{s.name} {key.replace('_', ' ')} [{units}]")
-            columns.append(s.histories[key])
+            columns.append(values)
+    return _table(header, columns)
+
+
+def envelope_table(results: Results) -> str | None:
+    """CSV of the envelopes along the bridge: ``x [m]``, then per quantity its dynamic and
+    static max and min and the DAF (nan where undefined); None without envelopes."""
+    env = results.envelope
+    if env is None:
+        return None
+    header, columns = ["x [m]"], [env.x]
+    for key, e in env.quantities.items():
+        parts = [("static max", e.static_max), ("static min", e.static_min)]
+        if e.dynamic_max is not None:
+            parts = [("dynamic max", e.dynamic_max), ("dynamic min", e.dynamic_min), *parts]
+        for what, values in parts:
+            header.append(f"{key} {what} [{e.units}]")
+            columns.append(values)
+        if e.dynamic_max is not None:
+            header.append(f"{key} daf [1]")
+            columns.append(e.daf())
     return _table(header, columns)
 
 
@@ -240,7 +270,8 @@ def wheel_table(results: Results) -> str:
 
 
 def write_csv(results: Results, directory: str | os.PathLike) -> list[Path]:
-    """Write ``sensors.csv`` and ``wheels.csv`` into ``directory`` (created if missing).
+    """Write ``sensors.csv``, ``wheels.csv`` and (when the file has envelopes)
+    ``envelope.csv`` into ``directory`` (created if missing).
 
     Forces in N (compression positive), positions and deflections in m (positive up),
     moments in N m (sagging positive); the header row names every column with its unit.
@@ -251,7 +282,10 @@ def write_csv(results: Results, directory: str | os.PathLike) -> list[Path]:
     for name, text in (
         ("sensors.csv", sensor_table(results)),
         ("wheels.csv", wheel_table(results)),
+        ("envelope.csv", envelope_table(results)),
     ):
+        if text is None:
+            continue
         with atomic_path(directory / name) as tmp:
             tmp.write_text(text, encoding="utf-8")
         written.append(directory / name)

@@ -25,7 +25,7 @@ FIGURES: dict[str, str] = {
     "deflection": "deflection at the sensors, dynamic and static, against time and front axle",
     "moment": "bending moment at the sensors, dynamic and static, against time",
     "contact": "contact force of every wheel against time, with its static value",
-    "envelope": "envelope of the deflection along the bridge",
+    "envelope": "envelopes of deflection, moment and shear along the bridge, dynamic and static",
     "road": "road profile under the wheels",
     "vehicle": "vehicle body accelerations against time",
 }
@@ -115,32 +115,57 @@ def draw_contact(r: Results, fig, axes) -> None:
     ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize="small")
 
 
-def draw_envelope(r: Results, fig, axes) -> None:
-    _title(fig, r, "deflection envelope along the bridge")
-    (ax,) = axes
-    w = 1e3 * np.asarray(r.node_deflection, float)
-    low, high = w.min(axis=0), w.max(axis=0)
-    ax.fill_between(r.node_x, low, high, color="C0", alpha=0.25, label="range over time")
-    ax.plot(r.node_x, low, color="C0", label="minimum (downward)")
-    ax.plot(r.node_x, high, color="C1", label="maximum (upward)")
+def _sensor_marks(ax, r: Results, label: bool) -> None:
     for s in r.sensors:
         ax.axvline(s.x, color="0.5", ls=":", lw=1)
-        ax.annotate(
-            s.name,
-            (s.x, 0.97),
-            xycoords=("data", "axes fraction"),
-            ha="center",
-            va="top",
-            fontsize="small",
-            color="0.3",
-            bbox={"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.8},
-        )
-    ax.set_xlim(r.node_x[0], r.node_x[-1])
-    low_y, high_y = ax.get_ylim()
-    ax.set_ylim(low_y, high_y + 0.1 * (high_y - low_y))  # room for the sensor names
-    ax.set_xlabel("position along the bridge x [m]")
-    ax.set_ylabel("deflection [mm]")
-    _legend(ax, "lower right")
+        if label:
+            ax.annotate(
+                s.name,
+                (s.x, 0.97),
+                xycoords=("data", "axes fraction"),
+                ha="center",
+                va="top",
+                fontsize="small",
+                color="0.3",
+                bbox={"boxstyle": "round", "fc": "white", "ec": "none", "alpha": 0.8},
+            )
+
+
+#: Envelope panels: key, scale, axis label.
+_ENVELOPE = (("deflection", 1e3, "deflection [mm]"), ("moment", 1e-3, "moment [kN m]"),
+             ("shear", 1e-3, "shear [kN]"))  # fmt: skip
+
+
+def draw_envelope(r: Results, fig, axes) -> None:
+    _title(fig, r, "envelopes along the bridge: dynamic (band) and static (lines)")
+    env = r.envelope
+    for i, (ax, (key, scale, label)) in enumerate(zip(axes, _ENVELOPE, strict=True)):
+        e = None if env is None else env.quantities.get(key)
+        if e is not None and e.dynamic_max is not None:
+            x = env.x
+            ax.fill_between(
+                x, scale * e.dynamic_min, scale * e.dynamic_max, color="C0", alpha=0.25,
+                label="dynamic range",
+            )  # fmt: skip
+            ax.plot(x, scale * e.static_max, color="C1", lw=1, label="static max")
+            ax.plot(x, scale * e.static_min, color="C2", lw=1, label="static min")
+        elif key == "deflection" and np.size(r.node_deflection):  # a format-1 file
+            w = scale * np.asarray(r.node_deflection, float)
+            x = r.node_x
+            ax.fill_between(x, w.min(axis=0), w.max(axis=0), color="C0", alpha=0.25,
+                            label="dynamic range")  # fmt: skip
+        else:
+            ax.text(0.5, 0.5, f"no {key} envelope in this file", ha="center", va="center",
+                    transform=ax.transAxes, color="0.4")  # fmt: skip
+        _sensor_marks(ax, r, label=i == 0)
+        ax.set_xlim(r.node_x[0], r.node_x[-1])
+        if i == 0:
+            low_y, high_y = ax.get_ylim()
+            ax.set_ylim(low_y, high_y + 0.15 * (high_y - low_y))  # room for the sensor names
+        ax.set_ylabel(label)
+        if ax.lines or ax.collections:
+            _legend(ax, "lower right")
+    axes[-1].set_xlabel("position along the bridge x [m]")
 
 
 def draw_road(r: Results, fig, axes) -> None:
@@ -202,7 +227,7 @@ _DRAW: dict[str, tuple[int, bool, Callable[..., None]]] = {
     "deflection": (2, False, draw_deflection),
     "moment": (1, False, draw_moment),
     "contact": (1, False, draw_contact),
-    "envelope": (1, False, draw_envelope),
+    "envelope": (3, True, draw_envelope),
     "road": (1, False, draw_road),
     "vehicle": (2, True, draw_vehicle),
 }
