@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from vbi.bridge.protocol import recovery_of
 from vbi.quantities import QUANTITIES, SensorQuantity, static_key
@@ -130,13 +129,11 @@ class SensorOperators:
         #: stacked rows (n_q n_s, 3 ndof) on the flattened state [u, u̇, ü]
         self.stack = sp.vstack(blocks, format="csr") if blocks else sp.csr_matrix((0, 3 * nb))
         self.n_rows = self.stack.shape[0]
-        static = [q for q in self.quantities if q.static is not None]
-        self.influence: dict[str, np.ndarray] = {}
-        if static:
-            lu = spla.splu(bridge.K.tocsc())
-            for q in static:  # K⁻¹ R_uᵀ (ndof, n_s): nodal-exact statics of a beam
-                R_u = self.recoveries[q.field].displacement
-                self.influence[q.key] = lu.solve(np.asarray(R_u.T.todense()))
+        self.static_rows = {
+            q.key: self.recoveries[q.field].displacement
+            for q in self.quantities
+            if q.static is not None
+        }
 
     def load_table(self, x: np.ndarray, on: np.ndarray) -> LoadTable:
         """The wheel-force coefficients of every quantity for wheel positions ``x`` (n_t, n_w)."""
@@ -152,62 +149,66 @@ class SensorOperators:
             g = self.recoveries[q.field].loads(points).tocoo()
             if g.nnz == 0:
                 continue
-            col = index[g.col]
+            order = np.argsort(g.col, kind="stable")  # step order
+            col = index[g.col[order]]
             t.append(col // n_w)
             w.append(col % n_w)
-            row.append(self.rows[q.key].start + g.row)
-            val.append(g.data)
+            row.append(self.rows[q.key].start + g.row[order])
+            val.append(g.data[order])
         return LoadTable.of(t, w, row, val, self.n_rows)
 
-    def static(self, key: str, c, loads: np.ndarray, table: LoadTable) -> np.ndarray:
-        """Static history (n_t, n_s) of ``key`` under the static wheel loads (N, compression +)."""
-        infl = self.influence[key]
-        n_t = c.x.shape[0]
-        out = np.empty((n_t, self.n_sensors))
-        step = max(1, 2**20 // max(1, c.w.shape[1] * c.w.shape[2] * self.n_sensors))
-        for lo in range(0, n_t, step):
-            hi = min(n_t, lo + step)
-            lines = np.einsum("twk,twks->tws", c.w[lo:hi], infl[c.dofs[lo:hi]])
-            out[lo:hi] = -np.einsum("tws,w->ts", lines, loads)
-        rows = self.rows[key]
-        out -= table.apply_static(loads, n_t, rows)
+    def static(self, key: str, u_static: np.ndarray, loads: np.ndarray, table: LoadTable):
+        """Static history (n_t, n_s) of ``key``: its recovery applied to the static DOF
+        history ``u_static`` (ndof, n_t) plus the load part of the static wheel loads
+        (N, compression +)."""
+        out = np.asarray(self.static_rows[key] @ u_static).T.copy()
+        out -= table.apply_static(loads, u_static.shape[1], self.rows[key])
         return out
 
 
 @dataclass(frozen=True)
 class LoadTable:
-    """Wheel-force coefficients as triplets sorted by step: ``value[t, row] += val F[t, w]``."""
+    """Wheel-force coefficients, one block per quantity, each as triplets in step order:
+    ``value[t, row] += val F[t, w]``."""
 
-    t: np.ndarray
-    w: np.ndarray
-    row: np.ndarray
-    val: np.ndarray
+    blocks: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
     n_rows: int
 
     @classmethod
     def of(cls, t, w, row, val, n_rows: int) -> LoadTable:
-        if not t:
-            e = np.zeros(0, np.intp)
-            return cls(e, e, e, np.zeros(0), n_rows)
-        t, w, row, val = (np.concatenate(a) for a in (t, w, row, val))
-        order = np.argsort(t, kind="stable")
-        return cls(t[order], w[order], row[order], val[order], n_rows)
+        blocks = []
+        for tb, wb, rb, vb in zip(t, w, row, val, strict=True):
+            if tb.size and np.any(np.diff(tb) < 0):
+                order = np.argsort(tb, kind="stable")
+                tb, wb, rb, vb = tb[order], wb[order], rb[order], vb[order]
+            blocks.append((tb, wb, rb, vb))
+        return cls(tuple(blocks), n_rows)
+
+    @property
+    def empty(self) -> bool:
+        return not self.blocks
 
     def apply(self, lo: int, k: int, up: np.ndarray) -> np.ndarray:
-        """(k, n_rows): the load part at steps lo … lo + k − 1 of upward forces ``up`` (k, n_w)."""
-        a, b = np.searchsorted(self.t, [lo, lo + k])
-        t = self.t[a:b] - lo
-        flat = t * self.n_rows + self.row[a:b]
-        vals = self.val[a:b] * up[t, self.w[a:b]]
-        return np.bincount(flat, weights=vals, minlength=k * self.n_rows).reshape(k, self.n_rows)
+        """(k, n_rows): the load part at steps lo … lo + m − 1 of upward forces ``up`` (k, n_w)."""
+        out = np.zeros(k * self.n_rows)
+        for tb, wb, rb, vb in self.blocks:
+            a, b = np.searchsorted(tb, [lo, lo + k])
+            t = tb[a:b] - lo
+            out += np.bincount(
+                t * self.n_rows + rb[a:b], weights=vb[a:b] * up[t, wb[a:b]], minlength=out.size
+            )
+        return out.reshape(k, self.n_rows)
 
     def apply_static(self, loads: np.ndarray, n_t: int, rows: slice) -> np.ndarray:
         """(n_t, rows): Σ val P_w of the rows ``rows`` (P compression +: the negated part)."""
-        sel = (self.row >= rows.start) & (self.row < rows.stop)
         n = rows.stop - rows.start
-        flat = self.t[sel] * n + (self.row[sel] - rows.start)
-        vals = self.val[sel] * loads[self.w[sel]]
-        return np.bincount(flat, weights=vals, minlength=n_t * n).reshape(n_t, n)
+        out = np.zeros(n_t * n)
+        for tb, wb, rb, vb in self.blocks:
+            sel = (rb >= rows.start) & (rb < rows.stop)
+            if sel.any():
+                flat = tb[sel] * n + (rb[sel] - rows.start)
+                out += np.bincount(flat, weights=vb[sel] * loads[wb[sel]], minlength=out.size)
+        return out.reshape(n_t, n)
 
 
 def _key(prep) -> tuple:
@@ -267,6 +268,8 @@ class Reducer:
             for p, ops in zip(self.preps, self.ops, strict=True)
         ]
         self.force = [np.empty((len(p.contact.t), p.system.n_wheels)) for p in self.preps]
+        self._lu = None
+        self._u_static: list = [None] * len(self.preps)
         self.bridge_out: list = [None] * len(self.preps)
         self.vehicle: list = [None] * len(self.preps)
         if histories:
@@ -292,12 +295,12 @@ class Reducer:
             if ops.n_rows:
                 values = (ops.stack @ flat.T).T
                 table = self.tables[b]
-                if table.t.size:
+                if not table.empty:
                     values += table.apply(lo, k, up)
                 self.dyn[b][lo : lo + k] = values
             if self.envelopes and self.env_ops.n_rows:
                 env = (self.env_ops.stack @ flat.T).T
-                if self.env_tables[b].t.size:
+                if not self.env_tables[b].empty:
                     env += self.env_tables[b].apply(lo, k, up)
                 np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
                 np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
@@ -327,9 +330,24 @@ class Reducer:
 
     # ------------------------------------------------------------------ results
 
+    def _static_dofs(self, b: int) -> np.ndarray:
+        """Static DOFs (ndof, n_t) of run ``b`` under its static wheel loads at every step:
+        K u = Σ N(x_w)ᵀ (−P_w), one factorisation of K per group (nodal-exact for a beam)."""
+        if self._u_static[b] is None:
+            if self._lu is None:  # the model's solver strategy (dense K⁻¹ or banded) for K
+                self._lu = self.preps[0].bridge.effective_solver(self.preps[0].bridge.K)
+            p = self.preps[b]
+            c = p.contact
+            n_t = c.x.shape[0]
+            up = -_static_loads(p)[None, :, None] * c.w  # (n_t, n_w, width), 0 off the deck
+            t = np.broadcast_to(np.arange(n_t)[:, None, None], c.dofs.shape)
+            flat = (c.dofs * n_t + t).ravel()
+            f = np.bincount(flat, weights=up.ravel(), minlength=self.nb * n_t)
+            self._u_static[b] = self._lu.solve(f.reshape(self.nb, n_t))
+        return self._u_static[b]
+
     def _sensors(self, b: int) -> tuple[SensorResult, ...]:
         p, ops, dyn = self.preps[b], self.ops[b], self.dyn[b]
-        c = p.contact
         loads = _static_loads(p)
         histories: dict[str, np.ndarray] = {}
         for q in ops.quantities:
@@ -340,7 +358,7 @@ class Reducer:
                 values[:, undefined] = np.nan
             histories[q.key] = values
             if q.static is not None:
-                static = ops.static(q.key, c, loads, self.tables[b])
+                static = ops.static(q.key, self._static_dofs(b), loads, self.tables[b])
                 static[:, undefined] = np.nan
                 histories[static_key(q.key)] = static
         fibre = _fibres(p)
@@ -362,7 +380,7 @@ class Reducer:
         out = {}
         for q in ops.quantities:
             rows = ops.rows[q.key]
-            static = ops.static(q.key, p.contact, loads, self.env_tables[b])
+            static = ops.static(q.key, self._static_dofs(b), loads, self.env_tables[b])
             dyn_max = dyn_min = None
             if self.envelopes:
                 dyn_max, dyn_min = self.env_max[b][rows].copy(), self.env_min[b][rows].copy()
@@ -402,6 +420,8 @@ class Reducer:
             u_out, t_out = np.zeros((0, nb)), np.zeros(0)
             deflection = np.zeros((0, mesh.points.shape[0]))
             vehicle_dofs = [np.zeros((0, 3, m.M.shape[0])) for m in p.vehicles]
+        sensors, envelope = self._sensors(b), self.envelope(b)
+        self._u_static[b] = None  # the static DOF history of the run is no longer needed
         seeds = {}
         if getattr(p.road, "seed_entropy", None) is not None:
             seeds["road"] = p.road.seed_entropy
@@ -411,8 +431,8 @@ class Reducer:
             coupling=march.method,
             dt=p.dt,
             t=c.t,
-            sensors=self._sensors(b),
-            envelope=self.envelope(b),
+            sensors=sensors,
+            envelope=envelope,
             wheels=wheels,
             wheel_x=c.x,
             wheel_on_bridge=c.on_bridge,

@@ -113,13 +113,9 @@ def beam_recovery(bridge: Bridge, x: np.ndarray, quantity: str) -> FieldRecovery
     R_a = _rows(scale[:, None] * inertia, dofs, bridge.ndof)
     at_end = np.isclose(x, bridge.length, rtol=0.0, atol=1e-12 * bridge.length)
     point_x = np.asarray(x, float)
-    length = bridge.length
 
     def loads(points: np.ndarray) -> sp.csr_matrix:
-        xk = as_points(points)[:, 0]
-        on = (xk >= 0.0) & (xk <= length)
-        ek, xik, hk = bridge._locate(np.clip(xk, 0.0, length))
-        Nk = shape_functions(xik, hk, 0)  # (n_k, 4)
+        xk, on, ek, Nk = _wheels(bridge, points)
         # pairs (point i, force k) in the same element
         order = np.argsort(e, kind="stable")
         lo = np.searchsorted(e[order], ek, side="left")
@@ -137,9 +133,24 @@ def beam_recovery(bridge: Bridge, x: np.ndarray, quantity: str) -> FieldRecovery
             consistent = Nk[kk, 1] - a[ii] * Nk[kk, 0]
             direct = np.maximum(point_x[ii] - xk[kk], 0.0)
         values = (consistent + direct) * scale[ii]
-        return sp.csr_matrix((values, (ii, kk)), shape=(n, xk.size))
+        return sp.coo_matrix((values, (ii, kk)), shape=(n, xk.size))
 
     return FieldRecovery(R_u, R_v, R_a, loads, np.ones(n, bool))
+
+
+def _wheels(bridge: Bridge, points) -> tuple[np.ndarray, ...]:
+    """(x, on the deck, element, Hermite rows (k, 4)) of load points; the last call's result
+    is kept, so that the recoveries of several quantities locate a run's wheels once."""
+    memo = bridge._cache.get("wheel_memo")
+    if memo is not None and memo[0] is points:
+        return memo[1]
+    xk = as_points(points)[:, 0]
+    length = bridge.length
+    on = (xk >= 0.0) & (xk <= length)
+    ek, xik, hk = bridge._locate(np.clip(xk, 0.0, length))
+    out = (xk, on, ek, shape_functions(xik, hk, 0))
+    bridge._cache["wheel_memo"] = (points, out)  # holds ``points``: its id is not reused
+    return out
 
 
 def _reaction(bridge: Bridge, x: np.ndarray) -> FieldRecovery:
@@ -169,10 +180,7 @@ def _reaction(bridge: Bridge, x: np.ndarray) -> FieldRecovery:
     node_of = np.where(defined, node, -1)
 
     def loads(points: np.ndarray) -> sp.csr_matrix:
-        xk = as_points(points)[:, 0]
-        on = (xk >= 0.0) & (xk <= length)
-        ek, xik, hk = bridge._locate(np.clip(xk, 0.0, length))
-        Nk = shape_functions(xik, hk, 0)
+        xk, on, ek, Nk = _wheels(bridge, points)
         rows, cols, vals = [], [], []
         for i in np.flatnonzero(defined):
             j = node_of[i]
@@ -188,6 +196,6 @@ def _reaction(bridge: Bridge, x: np.ndarray) -> FieldRecovery:
         else:
             r = c = np.zeros(0, int)
             v = np.zeros(0)
-        return sp.csr_matrix((v, (r, c)), shape=(n, xk.size))
+        return sp.coo_matrix((v, (r, c)), shape=(n, xk.size))
 
     return FieldRecovery(R_u, R_v, R_a, loads, defined)
