@@ -109,11 +109,15 @@ def _read(path):
 
 
 def test_csv_tables_have_units_and_exact_values(results, tmp_path):
-    sensors, wheels = write_csv(results, tmp_path / "csv")
+    sensors, wheels, envelope = write_csv(results, tmp_path / "csv")
+    assert envelope.name == "envelope.csv"
     header, values = _read(sensors)
     assert header[0] == "time [s]"
+    s = results.sensors[0]
     assert header[1:] == [
-        f"mid, span {key.replace('_', ' ')} [{units}]" for key, units, _, _ in SENSOR_QUANTITIES
+        f"mid, span {key.replace('_', ' ')} [{units}]"
+        for key, units, _, _ in SENSOR_QUANTITIES
+        if not np.isnan(s.histories[key]).all()  # no reaction off a support, no fibre strain
     ]  # a comma in a sensor name is quoted, not a new column
     np.testing.assert_array_equal(values[:, 0], results.t)
     np.testing.assert_array_equal(values[:, 4], results.sensors[0].moment)
@@ -146,6 +150,7 @@ def test_vbi_export_command(results, tmp_path, capsys):
         "run.pvd",
         "sensors.csv",
         "wheels.csv",
+        "envelope.csv",
     ]
     assert all(os.path.isfile(p) for p in printed)
 

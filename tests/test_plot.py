@@ -110,10 +110,16 @@ def test_figures_show_the_results(results):
     contact = draw(results, "contact").axes[0]
     np.testing.assert_allclose(contact.lines[0].get_ydata(), 1e-3 * results.contact_force[:, 0])
     assert contact.get_ylabel() == "contact force [kN]"
-    envelope = draw(results, "envelope").axes[0]
+    env = draw(results, "envelope").axes
     np.testing.assert_allclose(
-        envelope.lines[0].get_ydata(), 1e3 * results.node_deflection.min(axis=0)
+        env[0].lines[1].get_ydata(), 1e3 * results.envelope["deflection"].static_min
     )
+    # the dynamic band covers the nodal deflections at the output times (every step: wider)
+    assert np.all(results.envelope["deflection"].dynamic_min <= results.node_deflection.min(0))
+    np.testing.assert_allclose(
+        env[1].lines[0].get_ydata(), 1e-3 * results.envelope["moment"].static_max
+    )
+    assert env[1].get_ylabel() == "moment [kN m]" and env[2].get_ylabel() == "shear [kN]"
     road = draw(results, "road").axes[0]
     x, z = road.lines[0].get_data()
     assert np.all(np.diff(x) > 0)  # one profile, sorted, repeats dropped

@@ -79,8 +79,9 @@ class FieldRecovery(NamedTuple):
     displacement, velocity, acceleration : scipy.sparse.csr_matrix (n, ndof)
         Rows on u, u̇ (s) and ü (s²).
     loads : callable
-        ``loads(points (k, 2) or x (k,)) -> sparse (n, k)`` (any scipy.sparse format): the coefficient of each point force
-        (upward, N) in the field at each of the n points (0 for forces off the deck).
+        ``loads(points (k, 2) or x (k,)) -> sparse (n, k)`` (any scipy.sparse format): the
+        coefficient of each point force (upward, N) in the field at each of the n points (0
+        for forces off the deck).
     defined : ndarray of bool (n,)
         Where the field exists (a support reaction only at supports); NaN elsewhere.
     """
