@@ -135,13 +135,10 @@ class SensorOperators:
             if q.static is not None
         }
 
-    def load_table(self, x: np.ndarray, on: np.ndarray) -> LoadTable:
-        """The wheel-force coefficients of every quantity for wheel positions ``x`` (n_t, n_w)."""
-        n_w = x.shape[1]
-        flat = np.where(on, x, np.nan).ravel()
-        keep = np.isfinite(flat)
-        points = flat[keep]
-        index = np.flatnonzero(keep)
+    def load_table(self, wheels: tuple[np.ndarray, np.ndarray, int]) -> LoadTable:
+        """The wheel-force coefficients of every quantity for a run's wheels on the deck
+        (:func:`wheel_points`: their positions, flat (step, wheel) indices, n_wheels)."""
+        points, index, n_w = wheels
         t, w, row, val = [], [], [], []
         for q in self.quantities:
             if q.time_derivative != 0:
@@ -149,12 +146,15 @@ class SensorOperators:
             g = self.recoveries[q.field].loads(points).tocoo()
             if g.nnz == 0:
                 continue
-            order = np.argsort(g.col, kind="stable")  # step order
-            col = index[g.col[order]]
+            col, r, v = g.col, g.row, g.data
+            if np.any(np.diff(col) < 0):  # step order
+                order = np.argsort(col, kind="stable")
+                col, r, v = col[order], r[order], v[order]
+            col = index[col]
             t.append(col // n_w)
             w.append(col % n_w)
-            row.append(self.rows[q.key].start + g.row[order])
-            val.append(g.data[order])
+            row.append(self.rows[q.key].start + r)
+            val.append(v)
         return LoadTable.of(t, w, row, val, self.n_rows)
 
     def static(self, key: str, u_static: np.ndarray, loads: np.ndarray, table: LoadTable):
@@ -211,6 +211,14 @@ class LoadTable:
         return out.reshape(n_t, n)
 
 
+def wheel_points(contact) -> tuple[np.ndarray, np.ndarray, int]:
+    """(x (k,) of the wheels on the deck at every step, their flat step × wheel indices,
+    n_wheels) of a contact history."""
+    x, on = contact.x, contact.on_bridge
+    index = np.flatnonzero(on.ravel())
+    return x.ravel()[index], index, x.shape[1]
+
+
 def _key(prep) -> tuple:
     return tuple((name, tuple(np.atleast_1d(np.asarray(w, float)))) for name, w in prep.sensors)
 
@@ -248,18 +256,14 @@ class Reducer:
             if key not in shared:
                 shared[key] = SensorOperators(bridge, sensor_points(p.sensors), quantities)
             self.ops.append(shared[key])
-        self.tables = [
-            ops.load_table(p.contact.x, p.contact.on_bridge)
-            for p, ops in zip(self.preps, self.ops, strict=True)
-        ]
+        wheels = [wheel_points(p.contact) for p in self.preps]
+        self.tables = [ops.load_table(w) for w, ops in zip(wheels, self.ops, strict=True)]
         # the envelope along the bridge: every point of the export mesh
         self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
         self.env_ops = SensorOperators(
             bridge, self.env_points, [q for q in quantities if q.envelope]
         )
-        self.env_tables = [
-            self.env_ops.load_table(p.contact.x, p.contact.on_bridge) for p in self.preps
-        ]
+        self.env_tables = [self.env_ops.load_table(w) for w in wheels]
         n_env = self.env_ops.n_rows
         self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
         self.env_min = [np.full(n_env, np.inf) for _ in self.preps]

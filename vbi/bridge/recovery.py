@@ -116,14 +116,7 @@ def beam_recovery(bridge: Bridge, x: np.ndarray, quantity: str) -> FieldRecovery
 
     def loads(points: np.ndarray) -> sp.csr_matrix:
         xk, on, ek, Nk = _wheels(bridge, points)
-        # pairs (point i, force k) in the same element
-        order = np.argsort(e, kind="stable")
-        lo = np.searchsorted(e[order], ek, side="left")
-        hi = np.searchsorted(e[order], ek, side="right")
-        counts = np.where(on, hi - lo, 0)
-        kk = np.repeat(np.arange(xk.size), counts)
-        start = np.repeat(lo - np.cumsum(counts) + counts, counts)
-        ii = order[start + np.arange(kk.size)]
+        ii, kk = _pairs(bridge, points, e, ek, on)
         if quantity == "shear":
             consistent = -Nk[kk, 0]
             direct = ((xk[kk] < point_x[ii]) | ((xk[kk] == point_x[ii]) & ~at_end[ii])).astype(
@@ -136,6 +129,25 @@ def beam_recovery(bridge: Bridge, x: np.ndarray, quantity: str) -> FieldRecovery
         return sp.coo_matrix((values, (ii, kk)), shape=(n, xk.size))
 
     return FieldRecovery(R_u, R_v, R_a, loads, np.ones(n, bool))
+
+
+def _pairs(bridge: Bridge, points, e: np.ndarray, ek: np.ndarray, on: np.ndarray):
+    """(point i, force k) index pairs of the points in elements ``e`` and the forces on the
+    deck in elements ``ek``, kept for the last ``points`` (shared by quantities)."""
+    memo = bridge._cache.get("pair_memo")
+    key = e.tobytes()
+    if memo is None or memo[0] is not points:
+        memo = (points, {})
+        bridge._cache["pair_memo"] = memo
+    if key not in memo[1]:
+        order = np.argsort(e, kind="stable")
+        lo = np.searchsorted(e[order], ek, side="left")
+        hi = np.searchsorted(e[order], ek, side="right")
+        counts = np.where(on, hi - lo, 0)
+        kk = np.repeat(np.arange(ek.size), counts)
+        start = np.repeat(lo - np.cumsum(counts) + counts, counts)
+        memo[1][key] = (order[start + np.arange(kk.size)], kk)
+    return memo[1][key]
 
 
 def _wheels(bridge: Bridge, points) -> tuple[np.ndarray, ...]:
