@@ -85,15 +85,27 @@ def test_static_reference_is_exact_statics_whatever_the_mesh():
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * want.max(), err_msg=str(n))
 
 
-def test_a_symmetric_crossing_driven_both_ways_is_mirror_identical():
-    L = 25.0
-    sensors = {"a": 7.5, "b": 12.5, "c": 17.5}
-    fwd = crossing(SS25_DAMPED, 20, sensors, start=-5.0)
-    back = crossing(SS25_DAMPED, 20, sensors, start=L + 5.0, direction=-1)
-    for here, there in (("a", "c"), ("b", "b"), ("c", "a")):
+@pytest.mark.parametrize("bridge", ["ss-25m", "30-40-30m"])
+def test_a_symmetric_crossing_driven_both_ways_is_mirror_identical(bridge):
+    if bridge == "ss-25m":
+        spec, n, L = SS25_DAMPED, 20, 25.0
+        sensors = {"a": 7.5, "b": 12.5, "c": 17.5}
+        pairs = (("a", "c"), ("b", "b"), ("c", "a"))
+    else:
+        spec, n, L = THREE_SPAN, 12, 100.0
+        sensors = {"s1": 15.0, "p1": 30.0, "m": 50.0, "p2": 70.0, "s3": 85.0}
+        pairs = (("s1", "s3"), ("p1", "p2"), ("m", "m"), ("p2", "p1"), ("s3", "s1"))
+    fwd = crossing(spec, n, sensors, start=-5.0, dt=2e-3)
+    back = crossing(spec, n, sensors, start=L + 5.0, direction=-1, dt=2e-3)
+    for here, there in pairs:
         s, m = fwd.sensor(here), back.sensor(there)
-        for key, sign in (("deflection", 1), ("moment", 1), ("shear", -1)):
+        for key, sign in (("deflection", 1), ("moment", 1), ("shear", -1), ("reaction", 1)):
+            if key == "shear" and here.startswith("p"):
+                continue  # V jumps at a support: V(x+) mirrors to -V(x-), not to -V(x+)
             for k in (key, f"{key}_static"):
                 a, b = getattr(s, k), sign * getattr(m, k)
+                if np.isnan(a).all():
+                    assert np.isnan(b).all()
+                    continue
                 scale = np.max(np.abs(a))
                 np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * scale, err_msg=k)
