@@ -236,3 +236,24 @@ def test_a_strain_sensor_spec_needs_a_finite_fibre(tmp_path):
     bad[1]["fibre_z"] = "low"
     with pytest.raises(InputError, match="fibre_z"):
         make_case(bridge=BRIDGE, vehicles=TRUCK, output={"sensors": bad})
+
+
+def test_chunked_reduction_equals_the_whole_march(run):
+    # the sink of a lockstep march takes chunks; a solo march is fed at once (in blocks)
+    from vbi.coupling import march
+    from vbi.prepare import prepare
+    from vbi.reduce import MarchRecord
+
+    prep = prepare(make_case(bridge=BRIDGE, vehicles=TRUCK, output={"sensors": SENSORS}))
+    m = march(prep.system, "lagrange")
+    whole = reduce_results(prep, m)
+    reducer = Reducer([prep], histories=True)
+    for lo in range(0, len(m.t), 97):
+        reducer(lo, m.state[lo : lo + 97, None], m.contact_force[lo : lo + 97, None])
+    chunked = reducer.results(0, MarchRecord.of(m), 0.0)
+    for a, b in zip(whole.sensors, chunked.sensors, strict=True):
+        for key in a.histories:
+            np.testing.assert_allclose(a.histories[key], b.histories[key], rtol=1e-13, atol=1e-300)
+    for key, e in whole.envelope.quantities.items():
+        np.testing.assert_allclose(e.dynamic_max, chunked.envelope[key].dynamic_max, rtol=1e-13)
+        np.testing.assert_allclose(e.dynamic_min, chunked.envelope[key].dynamic_min, rtol=1e-13)

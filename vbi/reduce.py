@@ -211,6 +211,10 @@ class LoadTable:
         return out.reshape(n_t, n)
 
 
+#: Steps per block of the sensor products (a whole solo march is taken in blocks).
+_BLOCK = 2048
+
+
 def wheel_points(contact) -> tuple[np.ndarray, np.ndarray, int]:
     """(x (k,) of the wheels on the deck at every step, their flat step × wheel indices,
     n_wheels) of a contact history."""
@@ -287,27 +291,14 @@ class Reducer:
 
         Rows past a run's own length (padding of a lockstep group) are ignored.
         """
-        nb = self.nb
         for b, p in enumerate(self.preps):
             n_t = len(p.contact.t)
             k = min(n_t, lo + len(states)) - lo
             if k <= 0:
                 continue
-            flat = states[:k, b, :, :nb].reshape(k, 3 * nb)
-            up = -forces[:k, b]  # upward forces on the deck
-            ops = self.ops[b]
-            if ops.n_rows:
-                values = (ops.stack @ flat.T).T
-                table = self.tables[b]
-                if not table.empty:
-                    values += table.apply(lo, k, up)
-                self.dyn[b][lo : lo + k] = values
-            if self.envelopes and self.env_ops.n_rows:
-                env = (self.env_ops.stack @ flat.T).T
-                if not self.env_tables[b].empty:
-                    env += self.env_tables[b].apply(lo, k, up)
-                np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
-                np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
+            for s0 in range(0, k, _BLOCK):  # blocks bound the copies of a whole solo march
+                s1 = min(k, s0 + _BLOCK)
+                self._fields(b, lo + s0, states[s0:s1, b], forces[s0:s1, b])
             whole = lo == 0 and k == n_t  # the whole run at once: keep views, copy nothing
             if whole:
                 self.force[b] = forces[:, b]
@@ -315,6 +306,26 @@ class Reducer:
                 self.force[b][lo : lo + k] = forces[:k, b]
             if self.histories:
                 self._keep(b, p, lo, k, states, whole)
+
+    def _fields(self, b: int, lo: int, states: np.ndarray, forces: np.ndarray) -> None:
+        """Sensor fields and envelope extremes of run ``b`` at steps lo … lo + m − 1 from its
+        states (m, 3, n) and contact forces (m, n_w)."""
+        k, nb = len(states), self.nb
+        flat = states[:, :, :nb].reshape(k, 3 * nb)
+        up = -forces  # upward forces on the deck
+        ops = self.ops[b]
+        if ops.n_rows:
+            values = (ops.stack @ flat.T).T
+            table = self.tables[b]
+            if not table.empty:
+                values += table.apply(lo, k, up)
+            self.dyn[b][lo : lo + k] = values
+        if self.envelopes and self.env_ops.n_rows:
+            env = (self.env_ops.stack @ flat.T).T
+            if not self.env_tables[b].empty:
+                env += self.env_tables[b].apply(lo, k, up)
+            np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
+            np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
 
     def _keep(self, b: int, p, lo: int, k: int, states: np.ndarray, whole: bool) -> None:
         nb, every = self.nb, p.case.output.every
