@@ -5,8 +5,10 @@ Rate: the semi-discrete Hermite model's natural frequencies and nodal mode value
 as O(h⁴), and the end-force recovery is exact equilibrium of the finite-element solution (it
 adds no error of its own: under static loads it is exact), so the dynamic moment at a node
 converges as O(h⁴) too. The observed rate of the moment DAF is asserted to be at least 3
-(observed 3.6–4.6 from 5 to 20 elements); the 40-element DAF is within 0.1 % (observed
-< 1e-6 relative) of the mesh-converged one on a simply supported and a three-span bridge.
+(observed 4.5 from 5 to 20 elements), the RMS of the dynamic moment history at ≥ 3 (observed
+3.3–3.5) and of the shear at ≥ 2.2 (observed 2.5–2.6); the 40-element DAF is within 0.1 %
+(observed < 3e-6 relative) of the mesh-converged one on a simply supported and a three-span
+bridge.
 """
 
 from __future__ import annotations
@@ -56,6 +58,26 @@ def test_moment_daf_converges_at_h4_and_40_elements_are_within_0_1_percent():
     assert err_m[-1] < 1e-3
     err_v = abs(runs[40][1] / ref[1] - 1)
     assert err_v < 1e-3
+
+
+def test_dynamic_moment_and_shear_histories_converge():
+    # the dynamic part (response minus its exact static reference) at two sensors, RMS over the
+    # crossing, against 128 elements: observed rates 3.3-3.5 (moment) and 2.5-2.6 (shear); the
+    # shear's is lower (its history carries the jumps of V as each axle passes the sensor)
+    ns = [4, 8, 16, 32]
+    sensors = {"midspan": 12.5, "q": 7.0}
+    runs = {n: crossing(SS25_DAMPED, n, sensors, dt=2e-3) for n in [*ns, 128]}
+    for key, least in (("moment", 3.0), ("shear", 2.2)):
+        for name in sensors:
+            ref = runs[128].sensor(name)
+            b = getattr(ref, key) - getattr(ref, f"{key}_static")
+            err = []
+            for n in ns:
+                s = runs[n].sensor(name)
+                a = getattr(s, key) - getattr(s, f"{key}_static")
+                err.append(np.sqrt(np.mean((a - b) ** 2)) / np.max(np.abs(getattr(ref, key))))
+            rate = -np.polyfit(np.log(ns), np.log(err), 1)[0]
+            assert rate >= least, (key, name, rate, err)
 
 
 def test_three_span_moment_daf_at_40_elements_within_0_1_percent():
