@@ -105,12 +105,28 @@ class SensorOperators:
         Those whose field the bridge offers are recorded.
     """
 
-    def __init__(self, bridge, points: np.ndarray, quantities: Sequence[SensorQuantity]):
+    def __init__(
+        self,
+        bridge,
+        points: np.ndarray,
+        quantities: Sequence[SensorQuantity],
+        skip: Sequence[str] = (),
+    ):
         offered = getattr(bridge, "quantities", None)
-        self.quantities = tuple(q for q in quantities if offered is None or q.field in offered)
+        quantities = tuple(q for q in quantities if offered is None or q.field in offered)
         self.n_sensors = n_s = len(points)
         nb = bridge.ndof
-        self.recoveries = {q.field: recovery_of(bridge, points, q.field) for q in self.quantities}
+        self.recoveries = {
+            q.field: recovery_of(bridge, points, q.field) for q in quantities if q.key not in skip
+        }
+        #: recorded quantities (NaN histories for the others: ``skip``ped, or defined nowhere
+        #: here, such as a reaction without a sensor on a support)
+        self.quantities = tuple(
+            q
+            for q in quantities
+            if q.field in self.recoveries and self.recoveries[q.field].defined.any()
+        )
+        self.absent = tuple(q for q in quantities if q not in self.quantities)
         blocks, self.rows, self.defined = [], {}, {}
         for i, q in enumerate(self.quantities):
             r = self.recoveries[q.field]
@@ -224,7 +240,14 @@ def wheel_points(contact) -> tuple[np.ndarray, np.ndarray, int]:
 
 
 def _key(prep) -> tuple:
-    return tuple((name, tuple(np.atleast_1d(np.asarray(w, float)))) for name, w in prep.sensors)
+    sensors = tuple((name, tuple(np.atleast_1d(np.asarray(w, float)))) for name, w in prep.sensors)
+    return sensors, _skipped(prep)
+
+
+def _skipped(prep) -> tuple[str, ...]:
+    """Per-sensor quantities that no sensor of the run asks for (strain without a fibre)."""
+    fibres = _fibres(prep)
+    return tuple(q.key for q in QUANTITIES if q.per_sensor == "fibre" and np.isnan(fibres).all())
 
 
 class Reducer:
@@ -258,7 +281,9 @@ class Reducer:
         for p in self.preps:
             key = _key(p)
             if key not in shared:
-                shared[key] = SensorOperators(bridge, sensor_points(p.sensors), quantities)
+                shared[key] = SensorOperators(
+                    bridge, sensor_points(p.sensors), quantities, skip=key[1]
+                )
             self.ops.append(shared[key])
         wheels = [wheel_points(p.contact) for p in self.preps]
         self.tables = [ops.load_table(w) for w, ops in zip(wheels, self.ops, strict=True)]
@@ -376,6 +401,11 @@ class Reducer:
                 static = ops.static(q.key, self._static_dofs(b), loads, self.tables[b])
                 static[:, undefined] = np.nan
                 histories[static_key(q.key)] = static
+        nan = np.full((len(p.contact.t), ops.n_sensors), np.nan)
+        for q in ops.absent:  # not recorded here: NaN, as the table's column demands
+            histories[q.key] = nan
+            if q.static is not None:
+                histories[static_key(q.key)] = nan
         fibre = _fibres(p)
         for q in ops.quantities:
             if q.per_sensor == "fibre":  # strain = −z κ at the sensors that give a fibre z
