@@ -103,7 +103,7 @@ def test_truncation_deflection_fast_moment_slow(full):
     assert -3.6 < rate_w < -2.4, (rate_w, err_w)
     assert -1.5 < rate_m < -0.7, (rate_m, err_m)
     assert all(m > 10 * w for w, m in zip(err_w, err_m, strict=True))
-    # docs/modal.md: moment DAF errors 0.8 % (5 modes), 0.5 % (10, 20), 0.2 % (40)
+    # docs/modal.md: moment DAF errors 0.76 % (5 modes), 0.48 % (10), 0.47 % (20), 0.16 % (40)
     assert daf_m[3] < 3e-3 and daf_m[3] < 0.5 * daf_m[0] and max(daf_m) < 1e-2, daf_m
 
 
@@ -254,9 +254,14 @@ def test_export_and_read_back_reproduce_the_modal_run(tmp_path):
     reduced = crossing({"kind": "modal", "of": "ss-25m", "modes": 30}, output=SENSORS)
     back = crossing(str(out.with_suffix(".yaml")), output=SENSORS)
     for name in ("mid", "quarter"):
-        for q in ("deflection", "moment", "acceleration"):
+        for q in ("deflection", "acceleration"):
             x, y = getattr(reduced.sensor(name), q), getattr(back.sensor(name), q)
             assert np.abs(x - y).max() <= 1e-10 * np.abs(x).max(), (name, q)
+        # a mode file carries per-mode moment fields (mode-displacement superposition); the
+        # reduced model recovers moments through its parent's end-force recovery, which also
+        # has the inertia and wheel-load terms: with 30 of 80 modes they differ by < 1 %
+        x, y = reduced.sensor(name).moment, back.sensor(name).moment
+        assert np.abs(x - y).max() <= 1e-2 * np.abs(x).max(), name
     scale = np.abs(reduced.contact_force).max()
     assert np.abs(back.contact_force - reduced.contact_force).max() <= 1e-10 * scale
     # and a file bridge exported again is the same bridge

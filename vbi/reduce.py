@@ -26,10 +26,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
+from vbi.bridge.protocol import recovery_of
 from vbi.quantities import QUANTITIES, SensorQuantity, static_key
-from vbi.results import Results, SensorResult, WheelInfo, lift_off_events
+from vbi.results import (
+    Envelope,
+    EnvelopeQuantity,
+    Results,
+    SensorResult,
+    WheelInfo,
+    lift_off_events,
+)
 
 __all__ = ["MarchRecord", "Reducer", "SensorOperators", "reduce_results", "sensor_points"]
 
@@ -82,7 +89,12 @@ def sensor_points(sensors) -> np.ndarray:
 
 
 class SensorOperators:
-    """The sensor operators of one bridge and one set of sensors, stacked for products.
+    """The field recoveries of one bridge at one set of points, stacked for products.
+
+    Every quantity is affine in the state and the wheel forces
+    (:class:`~vbi.bridge.protocol.FieldRecovery`): one sparse stack acts on the flattened
+    state ``[u, u̇, ü]`` of a step (rows of quantity ``key`` at :attr:`rows` ``[key]``), and
+    :meth:`load_table` gives the wheel-force part for a run's prescribed wheel positions.
 
     Parameters
     ----------
@@ -93,31 +105,149 @@ class SensorOperators:
         Those whose field the bridge offers are recorded.
     """
 
-    def __init__(self, bridge, points: np.ndarray, quantities: Sequence[SensorQuantity]):
+    def __init__(
+        self,
+        bridge,
+        points: np.ndarray,
+        quantities: Sequence[SensorQuantity],
+        skip: Sequence[str] = (),
+    ):
         offered = getattr(bridge, "quantities", None)
-        self.quantities = tuple(q for q in quantities if offered is None or q.field in offered)
+        quantities = tuple(q for q in quantities if offered is None or q.field in offered)
         self.n_sensors = n_s = len(points)
-        fields = {q.field: bridge.operator(points, q.field) for q in self.quantities}
-        #: time derivative -> stacked rows (n_q n_s, ndof), sparse (each row sums its few
-        #: non-zeros in the order of the bridge's operator, as a solo product would)
-        self.stack: dict[int, sp.csr_matrix] = {}
-        #: quantity key -> (time derivative, rows of the stack)
-        self.rows: dict[str, tuple[int, slice]] = {}
-        for d in sorted({q.time_derivative for q in self.quantities}):
-            mine = [q for q in self.quantities if q.time_derivative == d]
-            self.stack[d] = sp.vstack([fields[q.field] for q in mine], format="csr")
-            for i, q in enumerate(mine):
-                self.rows[q.key] = (d, slice(i * n_s, (i + 1) * n_s))
-        static = [q for q in self.quantities if q.static is not None]
-        self.influence: dict[str, np.ndarray] = {}
-        if static:
-            lu = spla.splu(bridge.K.tocsc())
-            for q in static:  # K⁻¹ opᵀ (ndof, n_s)
-                self.influence[q.key] = lu.solve(np.asarray(fields[q.field].T.todense()))
+        nb = bridge.ndof
+        self.recoveries = {
+            q.field: recovery_of(bridge, points, q.field) for q in quantities if q.key not in skip
+        }
+        #: recorded quantities (NaN histories for the others: ``skip``ped, or defined nowhere
+        #: here, such as a reaction without a sensor on a support)
+        self.quantities = tuple(
+            q
+            for q in quantities
+            if q.field in self.recoveries and self.recoveries[q.field].defined.any()
+        )
+        self.absent = tuple(q for q in quantities if q not in self.quantities)
+        blocks, self.rows, self.defined = [], {}, {}
+        for i, q in enumerate(self.quantities):
+            r = self.recoveries[q.field]
+            if q.time_derivative == 0:
+                parts = [r.displacement, r.velocity, r.acceleration]
+            elif r.velocity.nnz or r.acceleration.nnz:
+                raise ValueError(f"{q.key}: the field {q.field!r} is not linear in u alone")
+            else:
+                zero = sp.csr_matrix((n_s, nb))
+                parts = (
+                    [zero] * q.time_derivative + [r.displacement] + [zero] * (2 - q.time_derivative)
+                )
+            blocks.append(sp.hstack(parts, format="csr"))
+            self.rows[q.key] = slice(i * n_s, (i + 1) * n_s)
+            self.defined[q.key] = np.asarray(r.defined, bool)
+        #: stacked rows (n_q n_s, 3 ndof) on the flattened state [u, u̇, ü]
+        self.stack = sp.vstack(blocks, format="csr") if blocks else sp.csr_matrix((0, 3 * nb))
+        self.n_rows = self.stack.shape[0]
+        self.static_rows = {
+            q.key: self.recoveries[q.field].displacement
+            for q in self.quantities
+            if q.static is not None
+        }
+
+    def load_table(self, wheels: tuple[np.ndarray, np.ndarray, int]) -> LoadTable:
+        """The wheel-force coefficients of every quantity for a run's wheels on the deck
+        (:func:`wheel_points`: their positions, flat (step, wheel) indices, n_wheels)."""
+        points, index, n_w = wheels
+        t, w, row, val = [], [], [], []
+        for q in self.quantities:
+            if q.time_derivative != 0:
+                continue
+            g = self.recoveries[q.field].loads(points).tocoo()
+            if g.nnz == 0:
+                continue
+            col, r, v = g.col, g.row, g.data
+            if np.any(np.diff(col) < 0):  # step order
+                order = np.argsort(col, kind="stable")
+                col, r, v = col[order], r[order], v[order]
+            col = index[col]
+            t.append(col // n_w)
+            w.append(col % n_w)
+            row.append(self.rows[q.key].start + r)
+            val.append(v)
+        return LoadTable.of(t, w, row, val, self.n_rows)
+
+    def static(self, key: str, u_static: np.ndarray, loads: np.ndarray, table: LoadTable):
+        """Static history (n_t, n_s) of ``key``: its recovery applied to the static DOF
+        history ``u_static`` (ndof, n_t) plus the load part of the static wheel loads
+        (N, compression +)."""
+        out = np.asarray(self.static_rows[key] @ u_static).T.copy()
+        out -= table.apply_static(loads, u_static.shape[1], self.rows[key])
+        return out
+
+
+@dataclass(frozen=True)
+class LoadTable:
+    """Wheel-force coefficients, one block per quantity, each as triplets in step order:
+    ``value[t, row] += val F[t, w]``."""
+
+    blocks: tuple[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray], ...]
+    n_rows: int
+
+    @classmethod
+    def of(cls, t, w, row, val, n_rows: int) -> LoadTable:
+        blocks = []
+        for tb, wb, rb, vb in zip(t, w, row, val, strict=True):
+            if tb.size and np.any(np.diff(tb) < 0):
+                order = np.argsort(tb, kind="stable")
+                tb, wb, rb, vb = tb[order], wb[order], rb[order], vb[order]
+            blocks.append((tb, wb, rb, vb))
+        return cls(tuple(blocks), n_rows)
+
+    @property
+    def empty(self) -> bool:
+        return not self.blocks
+
+    def apply(self, lo: int, k: int, up: np.ndarray) -> np.ndarray:
+        """(k, n_rows): the load part at steps lo … lo + m − 1 of upward forces ``up`` (k, n_w)."""
+        out = np.zeros(k * self.n_rows)
+        for tb, wb, rb, vb in self.blocks:
+            a, b = np.searchsorted(tb, [lo, lo + k])
+            t = tb[a:b] - lo
+            out += np.bincount(
+                t * self.n_rows + rb[a:b], weights=vb[a:b] * up[t, wb[a:b]], minlength=out.size
+            )
+        return out.reshape(k, self.n_rows)
+
+    def apply_static(self, loads: np.ndarray, n_t: int, rows: slice) -> np.ndarray:
+        """(n_t, rows): Σ val P_w of the rows ``rows`` (P compression +: the negated part)."""
+        n = rows.stop - rows.start
+        out = np.zeros(n_t * n)
+        for tb, wb, rb, vb in self.blocks:
+            sel = (rb >= rows.start) & (rb < rows.stop)
+            if sel.any():
+                flat = tb[sel] * n + (rb[sel] - rows.start)
+                out += np.bincount(flat, weights=vb[sel] * loads[wb[sel]], minlength=out.size)
+        return out.reshape(n_t, n)
+
+
+#: Steps per block of the sensor products (a whole solo march is taken in blocks).
+_BLOCK = 2048
+
+
+def wheel_points(contact) -> tuple[np.ndarray, np.ndarray, int]:
+    """(x (k,) of the wheels on the deck at every step, their flat step × wheel indices,
+    n_wheels) of a contact history."""
+    x, on = contact.x, contact.on_bridge
+    index = np.flatnonzero(on.ravel())
+    return x.ravel()[index], index, x.shape[1]
 
 
 def _key(prep) -> tuple:
-    return tuple((name, tuple(np.atleast_1d(np.asarray(w, float)))) for name, w in prep.sensors)
+    sensors = tuple((name, tuple(np.atleast_1d(np.asarray(w, float)))) for name, w in prep.sensors)
+    return sensors, _skipped(prep)
+
+
+def _skipped(prep) -> tuple[str, ...]:
+    """Per-sensor quantities that no sensor of the run asks for (strain without a fibre)."""
+    fibres = _fibres(prep)
+    return tuple(q.key for q in QUANTITIES if q.per_sensor == "fibre" and np.isnan(fibres).all())
 
 
 class Reducer:
@@ -134,9 +264,16 @@ class Reducer:
         What to record at the sensors (default :data:`vbi.quantities.QUANTITIES`).
     """
 
-    def __init__(self, preps: Sequence, histories: bool = True, quantities=QUANTITIES):
+    def __init__(
+        self,
+        preps: Sequence,
+        histories: bool = True,
+        quantities=QUANTITIES,
+        envelopes: bool | None = None,
+    ):
         self.preps = list(preps)
         self.histories = histories
+        self.envelopes = histories if envelopes is None else envelopes
         bridge = self.preps[0].bridge
         self.nb = nb = bridge.ndof
         shared: dict[tuple, SensorOperators] = {}
@@ -144,13 +281,28 @@ class Reducer:
         for p in self.preps:
             key = _key(p)
             if key not in shared:
-                shared[key] = SensorOperators(bridge, sensor_points(p.sensors), quantities)
+                shared[key] = SensorOperators(
+                    bridge, sensor_points(p.sensors), quantities, skip=key[1]
+                )
             self.ops.append(shared[key])
+        wheels = [wheel_points(p.contact) for p in self.preps]
+        self.tables = [ops.load_table(w) for w, ops in zip(wheels, self.ops, strict=True)]
+        # the envelope along the bridge: every point of the export mesh
+        self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
+        self.env_ops = SensorOperators(
+            bridge, self.env_points, [q for q in quantities if q.envelope]
+        )
+        self.env_tables = [self.env_ops.load_table(w) for w in wheels]
+        n_env = self.env_ops.n_rows
+        self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
+        self.env_min = [np.full(n_env, np.inf) for _ in self.preps]
         self.dyn = [
-            {d: np.empty((len(p.contact.t), s.shape[0])) for d, s in ops.stack.items()}
+            np.empty((len(p.contact.t), ops.n_rows))
             for p, ops in zip(self.preps, self.ops, strict=True)
         ]
         self.force = [np.empty((len(p.contact.t), p.system.n_wheels)) for p in self.preps]
+        self._lu = None
+        self._u_static: list = [None] * len(self.preps)
         self.bridge_out: list = [None] * len(self.preps)
         self.vehicle: list = [None] * len(self.preps)
         if histories:
@@ -164,14 +316,14 @@ class Reducer:
 
         Rows past a run's own length (padding of a lockstep group) are ignored.
         """
-        nb = self.nb
         for b, p in enumerate(self.preps):
             n_t = len(p.contact.t)
             k = min(n_t, lo + len(states)) - lo
             if k <= 0:
                 continue
-            for d, stack in self.ops[b].stack.items():
-                self.dyn[b][d][lo : lo + k] = (stack @ states[:k, b, d, :nb].T).T
+            for s0 in range(0, k, _BLOCK):  # blocks bound the copies of a whole solo march
+                s1 = min(k, s0 + _BLOCK)
+                self._fields(b, lo + s0, states[s0:s1, b], forces[s0:s1, b])
             whole = lo == 0 and k == n_t  # the whole run at once: keep views, copy nothing
             if whole:
                 self.force[b] = forces[:, b]
@@ -179,6 +331,26 @@ class Reducer:
                 self.force[b][lo : lo + k] = forces[:k, b]
             if self.histories:
                 self._keep(b, p, lo, k, states, whole)
+
+    def _fields(self, b: int, lo: int, states: np.ndarray, forces: np.ndarray) -> None:
+        """Sensor fields and envelope extremes of run ``b`` at steps lo … lo + m − 1 from its
+        states (m, 3, n) and contact forces (m, n_w)."""
+        k, nb = len(states), self.nb
+        flat = states[:, :, :nb].reshape(k, 3 * nb)
+        up = -forces  # upward forces on the deck
+        ops = self.ops[b]
+        if ops.n_rows:
+            values = (ops.stack @ flat.T).T
+            table = self.tables[b]
+            if not table.empty:
+                values += table.apply(lo, k, up)
+            self.dyn[b][lo : lo + k] = values
+        if self.envelopes and self.env_ops.n_rows:
+            env = (self.env_ops.stack @ flat.T).T
+            if not self.env_tables[b].empty:
+                env += self.env_tables[b].apply(lo, k, up)
+            np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
+            np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
 
     def _keep(self, b: int, p, lo: int, k: int, states: np.ndarray, whole: bool) -> None:
         nb, every = self.nb, p.case.output.every
@@ -198,21 +370,69 @@ class Reducer:
 
     # ------------------------------------------------------------------ results
 
+    def _static_dofs(self, b: int) -> np.ndarray:
+        """Static DOFs (ndof, n_t) of run ``b`` under its static wheel loads at every step:
+        K u = Σ N(x_w)ᵀ (−P_w), one factorisation of K per group (nodal-exact for a beam)."""
+        if self._u_static[b] is None:
+            if self._lu is None:  # the model's solver strategy (dense K⁻¹ or banded) for K
+                self._lu = self.preps[0].bridge.effective_solver(self.preps[0].bridge.K)
+            p = self.preps[b]
+            c = p.contact
+            n_t = c.x.shape[0]
+            up = -_static_loads(p)[None, :, None] * c.w  # (n_t, n_w, width), 0 off the deck
+            t = np.broadcast_to(np.arange(n_t)[:, None, None], c.dofs.shape)
+            flat = (c.dofs * n_t + t).ravel()
+            f = np.bincount(flat, weights=up.ravel(), minlength=self.nb * n_t)
+            self._u_static[b] = self._lu.solve(f.reshape(self.nb, n_t))
+        return self._u_static[b]
+
     def _sensors(self, b: int) -> tuple[SensorResult, ...]:
         p, ops, dyn = self.preps[b], self.ops[b], self.dyn[b]
-        c = p.contact
         loads = _static_loads(p)
         histories: dict[str, np.ndarray] = {}
         for q in ops.quantities:
-            d, rows = ops.rows[q.key]
-            histories[q.key] = dyn[d][:, rows]
+            values = dyn[:, ops.rows[q.key]]
+            undefined = ~ops.defined[q.key]
+            if undefined.any():
+                values = values.copy()
+                values[:, undefined] = np.nan
+            histories[q.key] = values
             if q.static is not None:
-                lines = np.einsum("twk,twks->tws", c.w, ops.influence[q.key][c.dofs])
-                histories[static_key(q.key)] = -np.einsum("tws,w->ts", lines, loads)
+                static = ops.static(q.key, self._static_dofs(b), loads, self.tables[b])
+                static[:, undefined] = np.nan
+                histories[static_key(q.key)] = static
+        nan = np.full((len(p.contact.t), ops.n_sensors), np.nan)
+        for q in ops.absent:  # not recorded here: NaN, as the table's column demands
+            histories[q.key] = nan
+            if q.static is not None:
+                histories[static_key(q.key)] = nan
+        fibre = _fibres(p)
+        for q in ops.quantities:
+            if q.per_sensor == "fibre":  # strain = −z κ at the sensors that give a fibre z
+                for key in (q.key, static_key(q.key)):
+                    if key in histories:
+                        histories[key] = histories[key] * (-fibre)[None, :]
         return tuple(
             SensorResult(name, _x(where), {k: v[:, j] for k, v in histories.items()})
             for j, (name, where) in enumerate(p.sensors)
         )
+
+    def envelope(self, b: int) -> Envelope:
+        """Extremes along the bridge (export-mesh points) of run ``b``: dynamic ones when the
+        reducer records envelopes, static ones always (exact statics; also the DAF reference)."""
+        p, ops = self.preps[b], self.env_ops
+        loads = _static_loads(p)
+        out = {}
+        for q in ops.quantities:
+            rows = ops.rows[q.key]
+            static = ops.static(q.key, self._static_dofs(b), loads, self.env_tables[b])
+            dyn_max = dyn_min = None
+            if self.envelopes:
+                dyn_max, dyn_min = self.env_max[b][rows].copy(), self.env_min[b][rows].copy()
+            out[q.key] = EnvelopeQuantity(
+                q.units, dyn_max, dyn_min, static.max(axis=0), static.min(axis=0)
+            )
+        return Envelope(self.env_points[:, 0].copy(), out)
 
     def results(self, b: int, march: MarchRecord, wall: float) -> Results:
         """Results of run ``b`` of the group.
@@ -245,6 +465,8 @@ class Reducer:
             u_out, t_out = np.zeros((0, nb)), np.zeros(0)
             deflection = np.zeros((0, mesh.points.shape[0]))
             vehicle_dofs = [np.zeros((0, 3, m.M.shape[0])) for m in p.vehicles]
+        sensors, envelope = self._sensors(b), self.envelope(b)
+        self._u_static[b] = None  # the static DOF history of the run is no longer needed
         seeds = {}
         if getattr(p.road, "seed_entropy", None) is not None:
             seeds["road"] = p.road.seed_entropy
@@ -254,7 +476,8 @@ class Reducer:
             coupling=march.method,
             dt=p.dt,
             t=c.t,
-            sensors=self._sensors(b),
+            sensors=sensors,
+            envelope=envelope,
             wheels=wheels,
             wheel_x=c.x,
             wheel_on_bridge=c.on_bridge,
@@ -285,6 +508,14 @@ class Reducer:
 
 def _x(where) -> float:
     return float(where) if np.ndim(where) == 0 else float(where[0])
+
+
+def _fibres(p) -> np.ndarray:
+    """Fibre distance z (m, up from the neutral axis) of each sensor; NaN where none is given."""
+    given = {s.name: getattr(s, "fibre_z", None) for s in (p.case.output.sensors or ())}
+    return np.array(
+        [np.nan if given.get(name) is None else float(given[name]) for name, _ in p.sensors]
+    )
 
 
 def _static_loads(p) -> np.ndarray:

@@ -29,7 +29,14 @@ import scipy.sparse as sp
 
 from vbi.bridge.modefile import MeshModes, read_mode_file
 from vbi.bridge.modes import Modes
-from vbi.bridge.protocol import ContactRows, ExportMesh, Extent, as_points
+from vbi.bridge.protocol import (
+    ContactRows,
+    ExportMesh,
+    Extent,
+    FieldRecovery,
+    as_points,
+    recovery_of,
+)
 from vbi.bridge.solvers import DenseBridgeSolver, DiagonalBridgeSolver
 
 __all__ = ["ModalBridge", "build_modal", "modal_problems", "mode_file_fields"]
@@ -57,6 +64,22 @@ class _Reduced:
 
     def field(self, points, quantity: str) -> np.ndarray:
         return np.asarray(self.parent.operator(points, quantity) @ self.shapes)
+
+    def recovery(self, points, quantity: str) -> FieldRecovery:
+        """The parent's recovery of ``quantity`` with u = Φ q: its rows on u, u̇, ü times Φ and
+        its wheel-force coefficients as they are (so that internal forces are as exact as the
+        parent's, and equal to them with every mode kept). The velocity rows use the parent's
+        damping: with damping given per mode instead of the parent's Rayleigh damping, the
+        damping force inside the recovered element forces is the parent's."""
+        r = recovery_of(self.parent, points, quantity)
+        phi = self.shapes
+        return FieldRecovery(
+            sp.csr_matrix(r.displacement @ phi),
+            sp.csr_matrix(r.velocity @ phi),
+            sp.csr_matrix(r.acceleration @ phi),
+            r.loads,
+            r.defined,
+        )
 
     def export(self) -> tuple[np.ndarray, tuple, np.ndarray]:
         mesh = self.parent.export_mesh()
@@ -176,6 +199,19 @@ class ModalBridge:
                 f"quantity must be one of {sorted(self.source.quantities)}, got {quantity!r}"
             )
         return sp.csr_matrix(self.source.field(as_points(points), quantity))
+
+    def recovery(self, points, quantity: str) -> FieldRecovery:
+        """The parent's recovery in modal coordinates (a reduced model), or the modal field as
+        a function of q alone (a mode file)."""
+        recover = getattr(self.source, "recovery", None)
+        if recover is not None:
+            return recover(as_points(points), quantity)
+        op = self.operator(points, quantity)
+        zero = sp.csr_matrix(op.shape)
+        n = op.shape[0]
+        return FieldRecovery(
+            op, zero, zero, lambda p: sp.csr_matrix((n, len(as_points(p)))), np.ones(n, bool)
+        )
 
     def default_sensors(self):
         return self.source.default_sensors()

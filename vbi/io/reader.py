@@ -12,7 +12,7 @@ import numpy as np
 from vbi.errors import InputError, Problem
 from vbi.io.h5util import from_json, read_strings
 from vbi.io.layout import FORMAT_VERSION, KIND, SENSOR_QUANTITIES
-from vbi.results import LiftOff, Results, SensorResult, WheelInfo
+from vbi.results import Envelope, EnvelopeQuantity, LiftOff, Results, SensorResult, WheelInfo
 
 __all__ = ["file_kind", "load_embedded_case", "load_results"]
 
@@ -155,7 +155,32 @@ def _read(f: h5py.File, path: Path) -> Results:
         wall_s=float(a["wall_s"]),
         seeds=from_json(_text(a["seeds"])),
         info=info,
+        envelope=_envelope(f),
     )
+
+
+def _envelope(f: h5py.File) -> Envelope | None:
+    """The ``/envelope`` group (format 2); None in format 1 files."""
+    if "envelope" not in f:
+        return None
+    g = f["envelope"]
+    out = {}
+    for key in g:
+        if key == "x":
+            continue
+        q = g[key]
+
+        def get(name, q=q):
+            return q[name][()] if name in q else None
+
+        out[key] = EnvelopeQuantity(
+            _text(q.attrs["units"]),
+            get("dynamic_max"),
+            get("dynamic_min"),
+            get("static_max"),
+            get("static_min"),
+        )
+    return Envelope(g["x"][()], out)
 
 
 def load_embedded_case(path: str | os.PathLike):
