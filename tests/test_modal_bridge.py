@@ -8,12 +8,15 @@ basis), the sprung mass on the Yang–Yau bridge by the exact sine modes integra
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from crossing import SS25, YANG_YAU, make_case, moving_force
 from scipy.integrate import solve_ivp
 from test_crossing_closed_form import sprung_mass_modal
 
+import vbi
 from vbi.bridge.modal import ModalBridge
 from vbi.bridge.modefile import write_mode_file
 from vbi.bridge.protocol import Bridge
@@ -22,6 +25,7 @@ from vbi.cli import main
 from vbi.errors import InputError
 from vbi.simulate import simulate
 
+ROOT = Path(__file__).resolve().parent.parent
 TRUCK = [{"model": "5-axle-articulated", "speed": 25.0, "start": -13.0}]
 SENSORS = {"sensors": [{"name": "mid", "x": 12.5}, {"name": "quarter", "x": 6.25}]}
 
@@ -432,3 +436,21 @@ def test_every_coupling_method_takes_a_modal_bridge(tmp_path, capsys):
     for name in ("iterative", "coupled", "iterative-history"):
         diff = methods[name]["max_rel_diff"]
         assert diff["deflection"] < 1e-6 and diff["contact_force"] < 1e-6, (name, diff)
+
+
+def test_a_surface_deck_keeps_its_mesh_through_the_results_file(tmp_path):
+    from vbi.io.hdf5 import load_results, write_results
+    from vbi.plots.crossing import _envelope_lines
+
+    case = vbi.load_case(str(ROOT / "cases" / "3d-truck-two-girder-modes.yaml"))
+    results = vbi.simulate(case)
+    back = load_results(write_results(results, tmp_path / "deck.h5", case=case))
+    np.testing.assert_array_equal(back.mesh_points, results.mesh_points)
+    assert [k for k, _ in back.mesh_cells] == [k for k, _ in results.mesh_cells]
+    for (_, a), (_, b) in zip(back.mesh_cells, results.mesh_cells, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert np.ptp(back.mesh_points[:, 1]) > 0  # a deck across its width, not a line
+    lines = _envelope_lines(back, len(back.envelope.x))  # one envelope line per girder line
+    assert len(lines) == len(np.unique(np.round(back.mesh_points[:, 1], 3))) > 1
+    for idx in lines:
+        assert np.all(np.diff(back.envelope.x[idx]) >= 0)

@@ -130,6 +130,10 @@ def _write_bridge(f, r: Results, time_out, float32: bool) -> None:
     g = f.create_group("bridge")
     node_x = dataset(g, "node_x", r.node_x, "m", description="node positions")
     node_x.make_scale("node_x")
+    dataset(g, "points", r.mesh_points, "m", description="export mesh points (x, y, z), z up")
+    cells = g.create_group("cells", track_order=True)
+    for kind, conn in r.mesh_cells:
+        dataset(cells, kind, np.asarray(conn, np.int64), "1", description="point indices")
     store = np.float32 if float32 else np.float64
     dataset(
         g,

@@ -123,9 +123,14 @@ def _read(f: h5py.File, path: Path) -> Results:
     if "dof_map" in b:
         info["bridge_dof_map"] = b["dof_map"][()]
     node_x = b["node_x"][()]
-    points = np.zeros((node_x.size, 3))
-    points[:, 0] = node_x
-    cells = np.column_stack([np.arange(node_x.size - 1), np.arange(1, node_x.size)])
+    if "points" in b:  # the export mesh (vbi 0.1 files of format 2)
+        points = b["points"][()]
+        mesh_cells = tuple((kind, ds[()]) for kind, ds in b["cells"].items())
+    else:  # a line mesh through the nodes
+        points = np.zeros((node_x.size, 3))
+        points[:, 0] = node_x
+        line = np.column_stack([np.arange(node_x.size - 1), np.arange(1, node_x.size)])
+        mesh_cells = (("line", line.astype(np.int64)),)
     return Results(
         case_name=_text(a["case_name"]),
         case_text=read_strings(f["case"]),
@@ -139,7 +144,7 @@ def _read(f: h5py.File, path: Path) -> Results:
         contact_force=w["contact_force"][()],
         road_elevation=w["road_elevation"][()],
         mesh_points=points,
-        mesh_cells=(("line", cells.astype(np.int64)),),
+        mesh_cells=mesh_cells,
         node_deflection=b["deflection"][()],
         t_out=f["output_time"][()],
         bridge_dofs=b["dofs"][()],

@@ -136,19 +136,35 @@ _ENVELOPE = (("deflection", 1e3, "deflection [mm]"), ("moment", 1e-3, "moment [k
              ("shear", 1e-3, "shear [kN]"))  # fmt: skip
 
 
+def _envelope_lines(r: Results, n: int) -> list[np.ndarray]:
+    """Index sets of the envelope points along each longitudinal line, sorted by x: one for a
+    beam; one per distinct y (to 1 mm) for a surface deck's mesh."""
+    points = np.asarray(r.mesh_points, float)
+    x = np.asarray(r.envelope.x, float) if r.envelope is not None else r.node_x
+    if points.shape[0] != n or not np.any(points[:, 1]):
+        return [np.argsort(x, kind="stable")]
+    y = np.round(points[:, 1], 3)
+    return [np.flatnonzero(y == v)[np.argsort(x[y == v], kind="stable")] for v in np.unique(y)]
+
+
 def draw_envelope(r: Results, fig, axes) -> None:
     _title(fig, r, "envelopes along the bridge: dynamic (band) and static (lines)")
     env = r.envelope
     for i, (ax, (key, scale, label)) in enumerate(zip(axes, _ENVELOPE, strict=True)):
         e = None if env is None else env.quantities.get(key)
         if e is not None and e.dynamic_max is not None:
-            x = env.x
-            ax.fill_between(
-                x, scale * e.dynamic_min, scale * e.dynamic_max, color="C0", alpha=0.25,
-                label="dynamic range",
-            )  # fmt: skip
-            ax.plot(x, scale * e.static_max, color="C1", lw=1, label="static max")
-            ax.plot(x, scale * e.static_min, color="C2", lw=1, label="static min")
+            lines = _envelope_lines(r, len(env.x))
+            for k, idx in enumerate(lines):
+                x = env.x[idx]
+                first = k == 0
+                ax.fill_between(
+                    x, scale * e.dynamic_min[idx], scale * e.dynamic_max[idx], color="C0",
+                    alpha=0.25, label="dynamic range" if first else None,
+                )  # fmt: skip
+                ax.plot(x, scale * e.static_max[idx], color="C1", lw=1,
+                        label="static max" if first else None)  # fmt: skip
+                ax.plot(x, scale * e.static_min[idx], color="C2", lw=1,
+                        label="static min" if first else None)  # fmt: skip
         elif key == "deflection" and np.size(r.node_deflection):  # a format-1 file
             w = scale * np.asarray(r.node_deflection, float)
             x = r.node_x
@@ -158,12 +174,12 @@ def draw_envelope(r: Results, fig, axes) -> None:
             ax.text(0.5, 0.5, f"no {key} envelope in this file", ha="center", va="center",
                     transform=ax.transAxes, color="0.4")  # fmt: skip
         _sensor_marks(ax, r, label=i == 0)
-        ax.set_xlim(r.node_x[0], r.node_x[-1])
+        ax.set_xlim(float(np.min(r.node_x)), float(np.max(r.node_x)))
         if i == 0:
             low_y, high_y = ax.get_ylim()
             ax.set_ylim(low_y, high_y + 0.15 * (high_y - low_y))  # room for the sensor names
         ax.set_ylabel(label)
-        if ax.lines or ax.collections:
+        if ax.get_legend_handles_labels()[1]:
             _legend(ax, "lower right")
     axes[-1].set_xlabel("position along the bridge x [m]")
 
