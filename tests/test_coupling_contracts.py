@@ -90,14 +90,16 @@ def test_no_type_switch_or_literal_stencil_width_in_the_kernels():
 
 
 def test_declared_options_and_an_unknown_option_is_an_error_naming_it(prep):
-    iterative = ("tolerance", "max_iterations", "relaxation", "on_nonconvergence")
+    iterative = ("tolerance", "max_iterations", "relaxation", "on_nonconvergence", "contact")
     assert method_options("iterative") == iterative
     assert method_options("iterative-history") == iterative
     for name in ("lagrange", "coupled", "moving-force"):
-        assert method_options(name) == ()
+        assert method_options(name) == ("contact",)
         with pytest.raises(MethodOptionError, match=r"'lagrange'|'coupled'|'moving-force'") as e:
             march(prep.system, name, tolerance=1e-6)
-        assert "'tolerance'" in str(e.value) and "takes no options" in str(e.value)
+        assert "'tolerance'" in str(e.value) and "it takes: contact" in str(e.value)
+    with pytest.raises(MethodOptionError, match="'unilateral' or 'bilateral'"):
+        march(prep.system, "lagrange", contact="none")
     with pytest.raises(MethodOptionError, match="'tolerence'; it takes: tolerance, max_it"):
         march(prep.system, "iterative", tolerence=1e-6)
     with pytest.raises(MethodOptionError, match="on_nonconvergence"):
@@ -107,12 +109,13 @@ def test_declared_options_and_an_unknown_option_is_an_error_naming_it(prep):
 
 def test_the_pipeline_takes_each_method_its_own_options(prep):
     solver = prep.case.solver
-    assert options_from("lagrange", solver) == {}
+    assert options_from("lagrange", solver) == {"contact": "unilateral"}
     assert options_from("iterative", solver) == {
         "tolerance": solver.tolerance,
         "max_iterations": solver.max_iterations,
         "relaxation": solver.relaxation,
         "on_nonconvergence": solver.on_nonconvergence,
+        "contact": solver.contact,
     }
 
 

@@ -75,7 +75,7 @@ def test_lift_off_is_detected_reported_and_warned():
         make_case(
             vehicles=[{"model": "quarter-car", "speed": 25.0, "start": -5.0}],
             road=bump,
-            solver={"dt": 5e-4},
+            solver={"dt": 5e-4, "contact": "bilateral"},
         )
     )
     assert res.lift_off
@@ -90,6 +90,23 @@ def test_lift_off_is_detected_reported_and_warned():
     assert first["t_start_s"] == pytest.approx(event.t_start)
     smooth = simulate(make_case(vehicles=QC, solver={"dt": 2e-3}))
     assert not smooth.lift_off and smooth.summary()["lift_off"] is False
+    # unilateral contact (the default): the wheel flies over the pothole, zero force
+    flies = simulate(
+        make_case(
+            vehicles=[{"model": "quarter-car", "speed": 25.0, "start": -5.0}],
+            road=bump,
+            solver={"dt": 5e-4},
+        )
+    )
+    assert flies.contact_force.min() == 0.0
+    spell = flies.lift_off[0]
+    assert spell.airborne and spell.t_start < spell.landing
+    assert spell.distance == pytest.approx(25.0 * (spell.landing - spell.t_start))
+    assert any(w.startswith("airborne:") for w in flies.warnings)
+    assert not any("lift-off" in w for w in flies.warnings)
+    (first, *_) = flies.summary()["lift_off_events"]
+    assert first["airborne"] and first["landing_s"] == pytest.approx(spell.landing)
+    assert first["distance_m"] == pytest.approx(spell.distance)
 
 
 def test_iterative_non_convergence_fails_clearly_or_warns():

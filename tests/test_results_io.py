@@ -91,6 +91,8 @@ def assert_value(x, y, rtol, where):
             np.testing.assert_allclose(y, x, rtol=rtol, atol=0, err_msg=where)
         else:
             np.testing.assert_array_equal(y, x, err_msg=where)
+    elif isinstance(x, float) and np.isnan(x):
+        assert isinstance(y, float) and np.isnan(y), f"{where}: {x!r} != {y!r}"
     else:
         assert x == y, f"{where}: {x!r} != {y!r}"
 

@@ -91,6 +91,7 @@ class SolverSpec(Spec):
     relaxation: Positive() = 1.0
     on_nonconvergence: Literal["fail", "warn"] = "fail"
     free_vibration: NonNegative("s") = 0.0
+    contact: Literal["unilateral", "bilateral"] = "unilateral"
 
 
 class SensorSpec(Spec):

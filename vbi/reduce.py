@@ -229,7 +229,8 @@ class Reducer:
         case, c, bridge = p.case, p.contact, p.bridge
         wheels = _wheels(p)
         force = self.force[b]
-        events = lift_off_events(c.t, force, c.on_bridge)
+        unilateral = getattr(case.solver, "contact", "bilateral") == "unilateral"
+        events = lift_off_events(c.t, force, c.on_bridge, c.x, airborne=unilateral)
         mesh = bridge.export_mesh()
         nb = self.nb
         if self.histories:
@@ -306,7 +307,12 @@ def _wheels(p) -> tuple[WheelInfo, ...]:
 
 def _warnings(p, march: MarchRecord, events, wheels) -> tuple[str, ...]:
     warnings = list(p.warnings)
-    if events:
+    if events and events[0].airborne:
+        warnings.append(
+            f"airborne: {len(events)} spell(s) (unilateral contact: no tension, the wheel "
+            f"flies); first: {events[0].describe(wheels)}"
+        )
+    elif events:
         warnings.append(
             f"lift-off: {len(events)} spell(s); first: {events[0].describe(wheels)}; "
             "the linear contact model is outside its validity while a wheel is off "

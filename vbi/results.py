@@ -101,31 +101,70 @@ class WheelInfo:
 
 @dataclass(frozen=True)
 class LiftOff:
-    """A spell during which a wheel's contact force was not compressive."""
+    """A spell during which a wheel's contact force was not compressive.
+
+    With bilateral contact the force turned tensile (the linear model outside its validity);
+    with unilateral contact (``airborne``) the wheel flew: its force was exactly zero from its
+    take-off ``t_start`` to its last airborne step ``t_end``, and it touched the road again at
+    ``landing`` (NaN if still airborne at the end of the run) after ``distance`` along the road.
+    """
 
     wheel: int
     t_start: float  # s
     t_end: float  # s
     on_bridge: bool
+    airborne: bool = False
+    landing: float = float("nan")  # s
+    distance: float = float("nan")  # m
 
     def describe(self, wheels: tuple[WheelInfo, ...]) -> str:
         where = "on the bridge" if self.on_bridge else "off the bridge"
+        if self.airborne:
+            land = (
+                f"landed at t = {self.landing:.4g} s"
+                if np.isfinite(self.landing)
+                else "still airborne at the end"
+            )
+            return (
+                f"wheel {wheels[self.wheel].label} airborne {where}: took off at t = "
+                f"{self.t_start:.4g} s, {land}, {self.distance:.3g} m in the air"
+            )
         return (
             f"wheel {wheels[self.wheel].label} lifted off {where} from t = "
             f"{self.t_start:.4g} s to {self.t_end:.4g} s"
         )
 
 
-def lift_off_events(t: np.ndarray, force: np.ndarray, on_bridge: np.ndarray) -> list[LiftOff]:
-    """Spells of non-positive contact force per wheel (wheels with NaN forces are skipped)."""
+def lift_off_events(
+    t: np.ndarray,
+    force: np.ndarray,
+    on_bridge: np.ndarray,
+    x: np.ndarray | None = None,
+    airborne: bool = False,
+) -> list[LiftOff]:
+    """Spells of non-positive contact force per wheel (wheels with NaN forces are skipped).
+
+    With ``airborne`` (unilateral contact: zero force while airborne) each spell also gets
+    its landing time and the distance (m) along the wheel positions ``x`` (n_t, n_wheels).
+    """
     events = []
+    n_t = len(t)
     for i in range(force.shape[1]):
         off = force[:, i] <= 0.0
         if not off.any():
             continue
         edges = np.flatnonzero(np.diff(np.concatenate([[0], off.astype(int), [0]])))
         for a, b in zip(edges[::2], edges[1::2], strict=True):
-            events.append(LiftOff(i, float(t[a]), float(t[b - 1]), bool(on_bridge[a:b, i].any())))
+            extra = {}
+            if airborne:
+                end = b if b < n_t else b - 1
+                extra = {
+                    "airborne": True,
+                    "landing": float(t[b]) if b < n_t else float("nan"),
+                    "distance": float(abs(x[end, i] - x[a, i])) if x is not None else float("nan"),
+                }
+            on = bool(on_bridge[a:b, i].any())
+            events.append(LiftOff(i, float(t[a]), float(t[b - 1]), on, **extra))
     return events
 
 
@@ -265,6 +304,10 @@ class Results:
                     "t_start_s": e.t_start,
                     "t_end_s": e.t_end,
                     "on_bridge": e.on_bridge,
+                    "airborne": e.airborne,
+                    "take_off_s": e.t_start if e.airborne else None,
+                    "landing_s": e.landing if np.isfinite(e.landing) else None,
+                    "distance_m": e.distance if np.isfinite(e.distance) else None,
                 }
                 for e in self.lift_off
             ],

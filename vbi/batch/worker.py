@@ -200,7 +200,11 @@ def _lockstep(group: list, keep: str) -> list[Outcome]:
     preps = [prep for _, prep, _ in group]
     try:
         reducer = Reducer(preps, histories=keep == "histories")
-        work = march_lockstep([p.system for p in preps], on_chunk=reducer)
+        work = march_lockstep(
+            [p.system for p in preps],
+            on_chunk=reducer,
+            unilateral=[p.case.solver.contact == "unilateral" for p in preps],
+        )
     except Exception:  # find the culprit: every run alone
         return [_solo(task, prep, keep, spent) for task, prep, spent in group]
     share = (time.perf_counter() - start) / len(group)

@@ -130,6 +130,24 @@ def print_summary(summary: dict, out: Path | None) -> None:
     if summary.get("iterations"):
         it = summary["iterations"]
         print(f"\ncoupling iterations per step: mean {it['mean']:.3g}, max {it['max']}")
+    spells = [e for e in summary.get("lift_off_events", ()) if e.get("airborne")]
+    if spells:
+        rows = [
+            [
+                e["wheel"],
+                e["take_off_s"],
+                "-" if e["landing_s"] is None else e["landing_s"],
+                "-" if e["distance_m"] is None else e["distance_m"],
+                "yes" if e["on_bridge"] else "no",
+            ]
+            for e in spells
+        ]
+        print("\nairborne spells (unilateral contact)")
+        print(
+            format_table(
+                ["wheel", "take-off [s]", "landing [s]", "airborne [m]", "on bridge"], rows
+            )
+        )
     for w in summary["warnings"]:
         print(f"warning: {w}")
     if out is not None:

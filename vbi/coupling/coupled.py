@@ -21,6 +21,7 @@ import scipy.sparse.linalg as spla
 from vbi.coupling.errors import MethodNotApplicable
 from vbi.coupling.method import CouplingMethod
 from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import CONTACT_OPTION, refuse_lift_off
 
 __all__ = ["CoupledMethod"]
 
@@ -61,6 +62,7 @@ class CoupledMethod(CouplingMethod):
     """Re-assemble and re-factor (sparse LU) the coupled matrices every step."""
 
     name = "coupled"
+    options = (CONTACT_OPTION,)
 
     def check_applicable(self) -> None:
         if (self.system.kind == CoupledSystem.RIGID).any():
@@ -102,3 +104,5 @@ class CoupledMethod(CouplingMethod):
             state[k] = (q1, vel, acc)
             lam_hist[k] = system.contact_force(q1, vel, k)
             self.step_done(k)
+        if self.opts["contact"] == "unilateral":
+            refuse_lift_off(self.name, c.t, lam_hist, system.kind != CoupledSystem.FORCE)

@@ -38,6 +38,7 @@ from vbi.coupling.errors import CouplingDidNotConverge, MethodNotApplicable
 from vbi.coupling.iterative import ITERATION_OPTIONS
 from vbi.coupling.method import CouplingMethod, Work
 from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import CONTACT_OPTION, refuse_lift_off
 from vbi.integrate import NewmarkCoefficients
 
 __all__ = ["BridgeAlone", "HistoryMethod", "VehiclesAlone", "contact_points", "newmark_march"]
@@ -233,7 +234,7 @@ class HistoryMethod(CouplingMethod):
     """
 
     name = "iterative-history"
-    options = ITERATION_OPTIONS
+    options = (*ITERATION_OPTIONS, CONTACT_OPTION)
 
     def check_applicable(self) -> None:
         if (self.system.kind == CoupledSystem.RIGID).any():
@@ -283,5 +284,7 @@ class HistoryMethod(CouplingMethod):
             if self.opts["on_nonconvergence"] == "fail":
                 raise CouplingDidNotConverge(message)
             self.warnings.append(message)
+        if self.opts["contact"] == "unilateral":
+            refuse_lift_off(self.name, system.contact.t, lam, system.kind != CoupledSystem.FORCE)
         self.state = np.concatenate([u, z], axis=2)
         self.contact_force = lam

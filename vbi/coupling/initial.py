@@ -31,8 +31,13 @@ def _kkt(
     return sol[:n], sol[n:]
 
 
-def initial_state(system: CoupledSystem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def initial_state(
+    system: CoupledSystem, unilateral: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Displacements, velocities, accelerations (each (n,)) and contact forces at t = 0.
+
+    With ``unilateral`` a tyre whose law is tensile at t = 0 (its damper under a falling road)
+    carries no force, and the accelerations follow from that.
 
     Returns
     -------
@@ -63,6 +68,8 @@ def initial_state(system: CoupledSystem) -> tuple[np.ndarray, np.ndarray, np.nda
         if rigid.any():  # a rigid contact moves with the road
             zd0 = np.linalg.lstsq(Gr, rd0[rigid], rcond=None)[0]
         lam_t = kt[tyre] * (r0[tyre] - Gt @ z0) + ct[tyre] * (rd0[tyre] - Gt @ zd0)
+        if unilateral:
+            lam_t = np.maximum(lam_t, 0.0)
         lam0[tyre] = lam_t
         rhs = system.gravity - system.Kv @ z0 - system.Cv @ zd0 + Gt.T @ lam_t
         zdd0, mu = _kkt(system.Mv, Gr, rhs, rdd0[rigid])

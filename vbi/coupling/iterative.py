@@ -21,6 +21,7 @@ from vbi.coupling.effective import effective_matrices, vehicle_kkt_inverse
 from vbi.coupling.errors import CouplingDidNotConverge
 from vbi.coupling.method import CouplingMethod, Option
 from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import CONTACT_OPTION, refuse_lift_off
 
 __all__ = ["ITERATION_OPTIONS", "CouplingDidNotConverge", "IterativeMethod"]
 
@@ -62,7 +63,7 @@ class IterativeMethod(CouplingMethod):
     """
 
     name = "iterative"
-    options = ITERATION_OPTIONS
+    options = (*ITERATION_OPTIONS, CONTACT_OPTION)
 
     def march(self) -> None:
         system = self.system
@@ -150,6 +151,8 @@ class IterativeMethod(CouplingMethod):
             new[2] = a0 * new[0] + hg[1]
             lam_hist[k] = lam
             self.step_done(k)
+        if self.opts["contact"] == "unilateral":
+            refuse_lift_off(self.name, c.t, lam_hist, ~force)
         self.step_iterations = iterations
         self.work.iterations += int(iterations.sum())
         self.stats["unconverged_steps"] = unconverged

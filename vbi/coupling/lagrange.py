@@ -28,6 +28,8 @@ import scipy.sparse as sp
 
 from vbi.coupling.effective import lagrange_operators
 from vbi.coupling.method import CouplingMethod
+from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import CONTACT_OPTION, active_set_solve
 
 __all__ = ["LagrangeMethod"]
 
@@ -119,7 +121,23 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
 
 
 def _march_loop(
-    state, lam_hist, c, solver, R, const, e, P_b, HG, update, bw, rw, s_const, Zg, forces, step_done
+    state,
+    lam_hist,
+    c,
+    solver,
+    R,
+    const,
+    e,
+    P_b,
+    HG,
+    update,
+    bw,
+    rw,
+    s_const,
+    Zg,
+    forces,
+    step_done,
+    free=None,
 ) -> None:
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
 
@@ -129,8 +147,16 @@ def _march_loop(
     its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
     its bridge part by one more banded solve of N_kᵀλ); the new velocity and acceleration
     from one (2 × 4) product over the contiguous rows [q₀, q̇₀, q̈₀, q₁].
+
+    With ``free`` (the wheels that may leave the road; None for bilateral contact) a step
+    whose forces include a tension, or that starts with a wheel airborne, re-solves its small
+    system on the active set (:func:`~vbi.coupling.unilateral.active_set_solve`); the common
+    step adds one comparison.
     """
     n_t, n_w = lam_hist.shape
+    unilateral = free is not None and bool(free.any())
+    active = np.ones(n_w, dtype=bool)
+    airborne = False
     n = state.shape[2]
     dense = solver.predicts_by_inverse
     nb = solver.n
@@ -181,6 +207,9 @@ def _march_loop(
                 rhs += load_force
             lam = lam_hist[k]
             np.matmul(S_inv[j], rhs, out=lam)
+            if unilateral and (airborne or lam.min() < 0.0):
+                lam[:], active = active_set_solve(S_inv[j], rhs, free, active)
+                airborne = not active.all()
             new = state[k]
             if dense:
                 np.subtract(qbar, lam @ response[j], out=new[0])
@@ -193,14 +222,22 @@ def _march_loop(
 
 
 class LagrangeMethod(CouplingMethod):
-    """Lagrange-multiplier coupling (the default): factor once, a small system per step."""
+    """Lagrange-multiplier coupling (the default): factor once, a small system per step.
+
+    Options
+    -------
+    contact : {"unilateral", "bilateral"}
+        Whether a tyre may leave the road (no tension; the default) or holds any force.
+    """
 
     name = "lagrange"
+    options = (CONTACT_OPTION,)
 
     def march(self) -> None:
         system = self.system
         c = system.contact
         ops = lagrange_operators(system, work=self.work)
+        self.stats["contact"] = self.opts["contact"]
         solver = self.track(ops.solver)
         self.stats["bridge_solver"] = solver.name
         state, lam_hist = self.state, self.contact_force
@@ -228,4 +265,7 @@ class LagrangeMethod(CouplingMethod):
             ops.Zg,
             (ops.force, ops.keep, ops.eye_force, ops.load_force),
             self.step_done,
+            free=(system.kind != CoupledSystem.FORCE)
+            if self.opts["contact"] == "unilateral"
+            else None,
         )

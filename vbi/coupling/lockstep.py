@@ -15,6 +15,10 @@ runs by one batched LAPACK call, then the back-substitution. Runs of different d
 padded to the longest (wheels off the bridge, the road frozen at its last value) and each
 run's histories are cut to its own length; the padded steps never influence a run's own
 steps, so every run equals its solo march to round-off.
+
+Unilateral contact keeps an active set per run: a step in which a run has a wheel in tension
+or airborne re-solves that run's small system alone
+(:func:`~vbi.coupling.unilateral.active_set_solve`, from the same batched inverse).
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from vbi.coupling.initial import initial_state
 from vbi.coupling.march import March
 from vbi.coupling.method import Work
 from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import active_set_solve
 
 __all__ = ["CHUNK", "Work", "can_lockstep", "march_lockstep", "system_fingerprint"]
 
@@ -193,6 +198,7 @@ def march_lockstep(
     *,
     on_chunk: ChunkSink | None = None,
     chunk: int = CHUNK,
+    unilateral: bool | Sequence[bool] = True,
 ) -> list[March] | Work:
     """March B systems that share their constant blocks, in lockstep.
 
@@ -207,6 +213,9 @@ def march_lockstep(
         run's own length are padding. With it, only the work counters are returned.
     chunk : int
         Steps per chunk.
+    unilateral : bool or sequence of bool
+        Unilateral contact (no tension; ``solver.contact: unilateral``) for every run, or
+        per run.
 
     Returns
     -------
@@ -233,15 +242,17 @@ def march_lockstep(
     T = max(lengths)
     cur = np.empty((B, 3, n))
     lam = np.empty((B, n_w))
+    uni = np.broadcast_to(np.asarray(unilateral, dtype=bool), (B,)).copy()
+    uni &= bool((s0.kind != CoupledSystem.FORCE).any())
     for b, s in enumerate(systems):
-        q0, qd0, qdd0, lam0 = initial_state(s)
+        q0, qd0, qdd0, lam0 = initial_state(s, bool(uni[b]))
         cur[b, 0], cur[b, 1], cur[b, 2], lam[b] = q0, qd0, qdd0, lam0
     keep = None
     if on_chunk is None:
         keep = [np.empty((t, 3, n)) for t in lengths], [np.empty((t, n_w)) for t in lengths]
     buf_q = np.empty((min(chunk, T), B, 3, n))
     buf_f = np.empty((min(chunk, T), B, n_w))
-    step = _stepper(sh, B, nb, n, n_w)
+    step = _stepper(sh, B, nb, n, n_w, uni, s0.kind != CoupledSystem.FORCE)
     # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, width)
     roads = [
         (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
@@ -277,10 +288,10 @@ def march_lockstep(
             q,
             f,
             factorizations=sh.factorizations,
-            stats=dict(stats),
+            stats=dict(stats, contact="unilateral" if u else "bilateral"),
             solves=sh.work.solves,
         )
-        for s, q, f in zip(systems, keep[0], keep[1], strict=True)
+        for s, q, f, u in zip(systems, keep[0], keep[1], uni, strict=True)
     ]
 
 
@@ -299,8 +310,12 @@ def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:
             )
 
 
-def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int):
-    """The step function: advances ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place."""
+def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, free: np.ndarray):
+    """The step function: advances ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place.
+
+    ``uni`` (B,) marks the runs with unilateral contact, ``free`` the wheels that may leave
+    the road; a run with a wheel in tension or airborne is re-solved alone.
+    """
     RT, const, ZgT, inverse = sh.RT, sh.const, sh.ZgT, sh.inverse
     HG = sh.HG
     a1, a0 = float(sh.coef[0, 0]), float(sh.coef[1, 0])
@@ -308,6 +323,9 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int):
     flat = (B, 3 * n)
     loads = (B, nb)
     size = B * nb
+    any_uni = bool(uni.any())
+    active = np.ones((B, n_w), dtype=bool)
+    airborne = np.zeros(B, dtype=bool)
 
     def step(cur, lam, ix, ih, iload, w, bw, rw, e, s_inv) -> None:
         x = cur.reshape(flat) @ RT  # (B, n + n_w): q̄ and the vehicle rows
@@ -320,6 +338,12 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int):
         if any_force:
             rhs = rhs * keep + load_force
         lam[:] = (s_inv @ rhs[:, :, None])[:, :, 0]
+        if any_uni:
+            redo = (airborne | (lam.min(axis=1) < 0.0)) & uni
+            if redo.any():
+                for b in np.flatnonzero(redo):
+                    lam[b], active[b] = active_set_solve(s_inv[b], rhs[b], free, active[b])
+                    airborne[b] = not active[b].all()
         f = np.bincount(iload.ravel(), (lam[:, :, None] * w).ravel(), size).reshape(loads)
         q1 = cur[:, 0]
         np.subtract(x[:, :nb], f @ inverse, out=q1[:, :nb])  # K̂⁻¹ symmetric

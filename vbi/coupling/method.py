@@ -178,7 +178,7 @@ class CouplingMethod:
         """Initial state, histories, the march, the final progress call and the result."""
         self.check_applicable()
         sy = self.system
-        q0, qd0, qdd0, lam0 = initial_state(sy)
+        q0, qd0, qdd0, lam0 = initial_state(sy, self.opts.get("contact") == "unilateral")
         self.start = np.stack([q0, qd0, qdd0])
         self.lam0 = lam0
         self.state, self.contact_force = new_history(

@@ -243,5 +243,29 @@ def _write_events(f, r: Results) -> None:
     dataset(g, "t_start", [e.t_start for e in ev], "s", dtype=np.float64)
     dataset(g, "t_end", [e.t_end for e in ev], "s", dtype=np.float64)
     dataset(g, "on_bridge", [e.on_bridge for e in ev], "1", dtype=np.uint8)
+    dataset(
+        g,
+        "airborne",
+        [e.airborne for e in ev],
+        "1",
+        dtype=np.uint8,
+        description="1: unilateral contact, the wheel flew (zero force)",
+    )
+    dataset(
+        g,
+        "landing",
+        [e.landing for e in ev],
+        "s",
+        dtype=np.float64,
+        description="first time in contact again (NaN: airborne at the end)",
+    )
+    dataset(
+        g,
+        "distance",
+        [e.distance for e in ev],
+        "m",
+        dtype=np.float64,
+        description="distance travelled airborne",
+    )
     if r.iterations is not None:
         dataset(f, "iterations", r.iterations, "1", dtype=np.int64, description="per step")

@@ -105,10 +105,21 @@ def _read(f: h5py.File, path: Path) -> Results:
         for v in vehicles
     )
     lo = f["lift_off"]
+    n_ev = len(lo["wheel"][()])
+    air = lo["airborne"][()] if "airborne" in lo else np.zeros(n_ev)
+    land = lo["landing"][()] if "landing" in lo else np.full(n_ev, np.nan)
+    dist = lo["distance"][()] if "distance" in lo else np.full(n_ev, np.nan)
     events = tuple(
-        LiftOff(int(i), float(t0), float(t1), bool(on))
-        for i, t0, t1, on in zip(
-            lo["wheel"][()], lo["t_start"][()], lo["t_end"][()], lo["on_bridge"][()], strict=True
+        LiftOff(int(i), float(t0), float(t1), bool(on), bool(a), float(ld), float(d))
+        for i, t0, t1, on, a, ld, d in zip(
+            lo["wheel"][()],
+            lo["t_start"][()],
+            lo["t_end"][()],
+            lo["on_bridge"][()],
+            air,
+            land,
+            dist,
+            strict=True,
         )
     )
     info = from_json(_text(a["info"]))
