@@ -150,13 +150,15 @@ def _march_loop(
 
     With ``free`` (the wheels that may leave the road; None for bilateral contact) a step
     whose forces include a tension, or that starts with a wheel airborne, re-solves its small
-    system on the active set (:func:`~vbi.coupling.unilateral.active_set_solve`); the common
-    step adds one comparison.
+    system on the active set (:func:`~vbi.coupling.unilateral.active_set_solve`). The steps
+    themselves do not look at the signs while every wheel is on the road: a chunk is marched
+    as in bilateral contact and its forces checked at once; from its first tension (rare) it
+    is marched again with the check at every step, until every wheel has landed.
     """
     n_t, n_w = lam_hist.shape
     unilateral = free is not None and bool(free.any())
     active = np.ones(n_w, dtype=bool)
-    airborne = False
+    airborne = careful = False
     n = state.shape[2]
     dense = solver.predicts_by_inverse
     nb = solver.n
@@ -188,37 +190,49 @@ def _march_loop(
         d3 = np.concatenate([d, d + n, d + 2 * n], axis=1)  # q, q̇, q̈ at the wheels' DOFs
         const_k = np.repeat(const[None, :], hi - lo, axis=0)
         const_k[:, n:] += e[lo:hi]
-        for k in range(lo, hi):
-            j = k - lo
-            prev = state[k - 1].reshape(-1)
-            if dense:
-                np.matmul(R, prev, out=pred)
-            else:
-                np.matmul(R, state[k - 1][:, nb:].ravel(), out=pred)
-                qbar[:nb] = solve(P_cat @ state[k - 1][:, :nb].ravel())
-            pred += const_k[j]
-            gathered[:m4] = qbar[d[j]]
-            gathered[m4:] = prev[d3[j]]
-            gathered *= coeff[j]
-            np.matmul(gathered, summation, out=rhs)
-            rhs += vrows
-            if any_force:
-                rhs *= keep1
-                rhs += load_force
-            lam = lam_hist[k]
-            np.matmul(S_inv[j], rhs, out=lam)
-            if unilateral and (airborne or lam.min() < 0.0):
-                lam[:], active = active_set_solve(S_inv[j], rhs, free, active)
-                airborne = not active.all()
-            new = state[k]
-            if dense:
-                np.subtract(qbar, lam @ response[j], out=new[0])
-            else:
-                load = np.bincount(d[j], weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
-                np.subtract(qbar[:nb], solve(load), out=new[0, :nb])
-                np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
-            np.matmul(update, rows[3 * k - 3 : 3 * k + 1], out=new[1:])
-            step_done(k)
+        first = lo
+        while True:
+            for k in range(first, hi):
+                j = k - lo
+                prev = state[k - 1].reshape(-1)
+                if dense:
+                    np.matmul(R, prev, out=pred)
+                else:
+                    np.matmul(R, state[k - 1][:, nb:].ravel(), out=pred)
+                    qbar[:nb] = solve(P_cat @ state[k - 1][:, :nb].ravel())
+                pred += const_k[j]
+                gathered[:m4] = qbar[d[j]]
+                gathered[m4:] = prev[d3[j]]
+                gathered *= coeff[j]
+                np.matmul(gathered, summation, out=rhs)
+                rhs += vrows
+                if any_force:
+                    rhs *= keep1
+                    rhs += load_force
+                lam = lam_hist[k]
+                np.matmul(S_inv[j], rhs, out=lam)
+                if careful and (airborne or lam.min() < 0.0):
+                    lam[:], active = active_set_solve(S_inv[j], rhs, free, active)
+                    airborne = not active.all()
+                new = state[k]
+                if dense:
+                    np.subtract(qbar, lam @ response[j], out=new[0])
+                else:
+                    load = np.bincount(d[j], weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
+                    np.subtract(qbar[:nb], solve(load), out=new[0, :nb])
+                    np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
+                np.matmul(update, rows[3 * k - 3 : 3 * k + 1], out=new[1:])
+                step_done(k)
+            if careful or not unilateral:
+                break
+            # the chunk was marched without looking at the signs: from its first tension on,
+            # march it again step by step with the active set (rare: a wheel took off)
+            tension = np.flatnonzero(lam_hist[first:hi, free].min(axis=1) < 0.0)
+            if not len(tension):
+                break
+            first += int(tension[0])
+            careful = True
+        careful = airborne  # the next chunk looks at every step only while a wheel flies
 
 
 class LagrangeMethod(CouplingMethod):
