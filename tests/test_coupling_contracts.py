@@ -155,7 +155,8 @@ def test_work_counters_equal_the_factorisations_performed(prep, name, monkeypatc
         counts.get("cho_factor", 0)
         + counts.get("dpbtrf", 0)
         + counts.get("splu", 0)
-        + (1 if name in ("iterative", "iterative-history", "moving-force") else 0)  # KKT inv
+        # the KKT inverse (iterative with unilateral contact, the default, uses K̂_v's Cholesky)
+        + (1 if name in ("iterative-history", "moving-force") else 0)
     )
     assert result.factorizations == performed
     assert result.solves >= 1

@@ -215,7 +215,21 @@ def test_no_new_factorisation_when_a_wheel_flies():
     assert flying.factorizations == glued.factorizations == 2
 
 
-@pytest.mark.parametrize("method", ["iterative", "iterative-history", "coupled"])
+def test_the_iterative_coupling_flies_as_the_lagrange_one_on_a_flexible_bridge():
+    case = jump_case(2e-4, bridge=SS25, at=6.0, tolerance=1e-10)
+    lagrange = simulate(case)
+    iterative = simulate(case, coupling="iterative")
+    f = lagrange.contact_force[:, 0]
+    assert f.min() == 0.0 and lagrange.lift_off[-1].on_bridge
+    np.testing.assert_array_equal(iterative.contact_force[:, 0] == 0.0, f == 0.0)
+    np.testing.assert_allclose(iterative.contact_force[:, 0], f, rtol=0, atol=1e-7 * f.max())
+    mid = lagrange.sensors[0].deflection
+    np.testing.assert_allclose(
+        iterative.sensors[0].deflection, mid, rtol=0, atol=1e-7 * np.abs(mid).max()
+    )
+
+
+@pytest.mark.parametrize("method", ["iterative-history", "coupled"])
 def test_methods_without_unilateral_contact_refuse_a_lift_off(method):
     case = jump_case(2e-4)
     with pytest.raises(InputError, match="supports bilateral contact only; a wheel lifts off"):

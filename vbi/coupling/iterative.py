@@ -8,6 +8,12 @@ Within each Newmark step the contact forces λ are found by fixed-point iteratio
    rigid contacts are constrained to s);
 4. the tyres give new forces λ̃ = kt (s − G z) + ct (ṡ − G ż).
 
+With ``contact: unilateral`` (the default) step 3–4 is the vehicles' Lagrange step on the
+contact points s: ``(diag(1/D) + G K̂_v⁻¹ Gᵀ) λ̃ = (kt s + ct ṡ)/D − ρ G h − G z̄`` (K̂_v without
+tyres, inverted once), solved on the wheels in contact
+(:func:`~vbi.coupling.unilateral.active_set_solve`): λ̃ = max(0, law) consistently with the
+vehicles' motion, an airborne wheel flying on its own dynamics.
+
 The iteration stops when max |λ̃ − λ| ≤ tolerance · max(max |λ̃|, 1 N); Aitken's dynamic
 relaxation (Küttler & Wall 2008) accelerates it. The converged step solves the same discrete
 equations as the Lagrange method, so the two agree to within the tolerance.
@@ -17,11 +23,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi.coupling.effective import effective_matrices, vehicle_kkt_inverse
+from vbi.coupling.effective import effective_matrices, vehicle_inverse, vehicle_kkt_inverse
 from vbi.coupling.errors import CouplingDidNotConverge
 from vbi.coupling.method import CouplingMethod, Option
 from vbi.coupling.system import CoupledSystem
-from vbi.coupling.unilateral import CONTACT_OPTION, refuse_lift_off
+from vbi.coupling.unilateral import CONTACT_OPTION, active_set_solve
 
 __all__ = ["ITERATION_OPTIONS", "CouplingDidNotConverge", "IterativeMethod"]
 
@@ -78,7 +84,6 @@ class IterativeMethod(CouplingMethod):
         eff = effective_matrices(system)
         solver = self.track(system.effective_solver(eff.Khat_b))
         P_b, P_v = eff.P_b, eff.P_v_tyres
-        kkt_inv, _ = vehicle_kkt_inverse(system, eff, self.work)
         G = system.G
         tyre = system.kind == CoupledSystem.TYRE
         rigid = system.kind == CoupledSystem.RIGID
@@ -91,6 +96,23 @@ class IterativeMethod(CouplingMethod):
         HG = eff.HG
         state, lam_hist = self.state, self.contact_force
         iterations = np.zeros(n_t - 1, dtype=int)
+        unilateral = self.opts["contact"] == "unilateral" and bool((~force).any()) and nv > 0
+        self.stats["contact"] = self.opts["contact"]
+        if unilateral:  # the vehicles' Lagrange step (see the module docstring)
+            vinv = vehicle_inverse(eff, self.work)
+            Rv = vinv @ np.hstack(eff.P_v)
+            zg = vinv @ system.gravity
+            Zg = vinv @ G.T
+            S = np.diag(system.compliance()) + G @ Zg
+            S[force] = 0.0
+            S[force, force] = 1.0
+            H = np.linalg.inv(S)
+            D = np.where(tyre, system.tyre_dynamic_stiffness(), 1.0)
+            rho = system.damping_share()
+            free = ~force
+            active = np.ones(system.n_wheels, dtype=bool)
+        else:
+            kkt_inv, _ = vehicle_kkt_inverse(system, eff, self.work)
         unconverged = 0
         for k in range(1, n_t):
             prev = state[k - 1]
@@ -108,6 +130,9 @@ class IterativeMethod(CouplingMethod):
             lam[force] = system.fixed_load[force]
             omega = relaxation
             res_old = None
+            if unilateral:
+                zbar = Rv @ prev[:, nb:].ravel() + zg
+                base = -(G @ zbar) - rho * (G @ hg[0][nb:])
             it = 0
             for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)
                 fb = np.zeros(nb)
@@ -116,13 +141,19 @@ class IterativeMethod(CouplingMethod):
                 ud = a1 * u + hg[0][:nb]
                 s = (w * u[d]).sum(1) + r
                 sd = (w * ud[d]).sum(1) + xdot * (dw * u[d]).sum(1) + rd
-                rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
-                sol = kkt_inv @ rhs
-                z = sol[:nv]
-                zd = a1 * z + hg[0][nb:]
-                new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
-                new_lam[rigid] = sol[nv:]
-                new_lam[force] = system.fixed_load[force]
+                if unilateral:
+                    e_s = np.where(tyre, (kt * s + ct * sd) / D, np.where(rigid, s, 0.0))
+                    rhs = np.where(force, system.fixed_load, base + e_s)
+                    new_lam, active = active_set_solve(H, rhs, free, active)
+                    z = zbar + Zg @ new_lam
+                else:
+                    rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
+                    sol = kkt_inv @ rhs
+                    z = sol[:nv]
+                    zd = a1 * z + hg[0][nb:]
+                    new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
+                    new_lam[rigid] = sol[nv:]
+                    new_lam[force] = system.fixed_load[force]
                 res = new_lam - lam
                 scale = max(float(np.abs(new_lam).max(initial=0.0)), 1.0)
                 if float(np.abs(res).max(initial=0.0)) <= tolerance * scale:
@@ -151,8 +182,6 @@ class IterativeMethod(CouplingMethod):
             new[2] = a0 * new[0] + hg[1]
             lam_hist[k] = lam
             self.step_done(k)
-        if self.opts["contact"] == "unilateral":
-            refuse_lift_off(self.name, c.t, lam_hist, ~force)
         self.step_iterations = iterations
         self.work.iterations += int(iterations.sum())
         self.stats["unconverged_steps"] = unconverged
