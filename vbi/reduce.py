@@ -493,7 +493,13 @@ class Reducer:
             vehicle_dofs=tuple(vehicle_dofs),
             bridge_dof_names=tuple(bridge.dof_names),
             bridge_dof_units=tuple(bridge.dof_units),
-            warnings=_warnings(p, march, events, wheels),
+            warnings=_warnings(
+                p,
+                march,
+                events,
+                wheels,
+                validity_warnings(p, sensors, envelope, force, wheels, vehicle_dofs),
+            ),
             lift_off=tuple(events),
             iterations=march.iterations,
             sweeps=march.sweeps,
@@ -536,7 +542,62 @@ def _wheels(p) -> tuple[WheelInfo, ...]:
     return tuple(out)
 
 
-def _warnings(p, march: MarchRecord, events, wheels) -> tuple[str, ...]:
+#: A deflection beyond this fraction of the bridge's length is far outside the small-deflection
+#: linear model (serviceability limits are L/800 to L/250).
+MAX_DEFLECTION_FRACTION = 1 / 100
+#: A vehicle DOF beyond these (m, rad) is outside the small-rotation linear vehicle model.
+MAX_VEHICLE_DISPLACEMENT, MAX_VEHICLE_ROTATION = 0.5, 0.35
+#: A contact force beyond this many times its wheel's static load is suspicious.
+MAX_FORCE_RATIO = 5.0
+
+
+def validity_warnings(p, sensors, envelope, force, wheels, vehicle_dofs) -> list[str]:
+    """What says that a run is outside the range of its linear models, each with its figure:
+    a deflection beyond :data:`MAX_DEFLECTION_FRACTION` of the bridge's length, a vehicle DOF
+    beyond :data:`MAX_VEHICLE_DISPLACEMENT` / :data:`MAX_VEHICLE_ROTATION`, a contact force
+    beyond :data:`MAX_FORCE_RATIO` times its static load."""
+    out = []
+    length = float(p.bridge.length)
+    peaks = [float(np.max(np.abs(s.histories["deflection"]))) for s in sensors
+             if "deflection" in s.histories and s.histories["deflection"].size]  # fmt: skip
+    env = None if envelope is None else envelope.quantities.get("deflection")
+    if env is not None and env.dynamic_max is not None and env.dynamic_max.size:
+        peaks.append(float(max(np.max(np.abs(env.dynamic_max)), np.max(np.abs(env.dynamic_min)))))
+    if peaks and max(peaks) > MAX_DEFLECTION_FRACTION * length:
+        w = max(peaks)
+        out.append(
+            f"the bridge deflects {w:.3g} m (L/{length / w:.3g}), beyond L/"
+            f"{1 / MAX_DEFLECTION_FRACTION:g}: far outside the small-deflection linear model; "
+            "check the section's stiffness and the vehicle's mass"
+        )
+    for m, history in zip(p.vehicles, vehicle_dofs, strict=True):
+        if not np.size(history):
+            continue
+        for j, name in enumerate(m.dof_names):
+            rotation = name.split("_")[0].lower() in ("theta", "beta", "phi")
+            peak = float(np.max(np.abs(history[:, 0, j])))
+            limit = MAX_VEHICLE_ROTATION if rotation else MAX_VEHICLE_DISPLACEMENT
+            if peak > limit:
+                unit = "rad" if rotation else "m"
+                out.append(
+                    f"vehicle {m.name} DOF {name} reaches {peak:.3g} {unit} (beyond {limit:g} "
+                    f"{unit}): outside the small-rotation linear vehicle model"
+                )
+                break
+    static = np.array([w.static_load for w in wheels], float)
+    if force.size and np.any(static > 0):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.nanmax(np.abs(force), axis=0) / np.where(static > 0, static, np.nan)
+        if np.nanmax(ratio) > MAX_FORCE_RATIO:
+            i = int(np.nanargmax(ratio))
+            out.append(
+                f"wheel {wheels[i].label} sees a contact force of {ratio[i]:.3g} times its "
+                f"static load (beyond {MAX_FORCE_RATIO:g}): check the road and the tyre"
+            )
+    return out
+
+
+def _warnings(p, march: MarchRecord, events, wheels, validity=()) -> tuple[str, ...]:
     warnings = list(p.warnings)
     if events and events[0].airborne:
         warnings.append(
@@ -550,6 +611,7 @@ def _warnings(p, march: MarchRecord, events, wheels) -> tuple[str, ...]:
             "the road"
         )
     warnings.extend(march.warnings)
+    warnings.extend(validity)
     return tuple(warnings)
 
 
