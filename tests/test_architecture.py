@@ -2,9 +2,9 @@
 
 Layers, bottom to top (a module may import its own layer and the layers the rules allow):
 
-- base: ``vbi`` (the package's lazy front door), ``vbi.errors``, the plain shared rules
-  ``vbi.beam_rules`` and ``vbi.measured`` (numpy only) and the table of output quantities
-  ``vbi.quantities``;
+- base: ``vbi`` (the package's lazy front door), ``vbi.errors``, the resource limits
+  ``vbi.limits``, the plain shared rules ``vbi.beam_rules`` and ``vbi.measured`` (numpy only)
+  and the table of output quantities ``vbi.quantities``;
 - input: ``vbi.spec``, ``vbi.config``, ``vbi.input``, ``vbi.case`` (pydantic and ruamel live
   here only);
 - models: ``vbi.bridge``, ``vbi.vehicle``, ``vbi.road``, ``vbi.contact``, ``vbi.integrate``,
@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "vbi"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "base": ("vbi", "vbi.errors", "vbi.beam_rules", "vbi.measured", "vbi.quantities"),
+    "base": ("vbi", "vbi.errors", "vbi.limits", "vbi.beam_rules", "vbi.measured", "vbi.quantities"),
     "input": ("vbi.spec", "vbi.config", "vbi.input", "vbi.case"),
     "models": (
         "vbi.bridge",

@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from vbi.errors import InputError, Problem
+from vbi.limits import read_input_bytes
 
 __all__ = ["LENGTH_UNITS", "MIN_ROWS", "MeasuredProfile", "read_profile_csv", "resolve_path"]
 
@@ -96,11 +97,10 @@ def read_profile_csv(
         few rows.
     """
     source = str(path)
+    data = read_input_bytes(path, "profile file")
     try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise InputError(Problem(source, (), "profile file not found")) from None
-    except (OSError, UnicodeDecodeError) as exc:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
         raise InputError(Problem(source, (), f"cannot read profile file: {exc}")) from None
     lines = [
         (i + 1, line)

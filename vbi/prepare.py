@@ -22,6 +22,7 @@ from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_ti
 from vbi.coupling import CoupledSystem, assemble_system
 from vbi.errors import InputError, Problem
 from vbi.integrate import NEWMARK_PRESETS, NewmarkCoefficients, NewmarkParameters
+from vbi.limits import LIMITS, over_limit
 from vbi.timestep import (
     choose_dt,
     coarse_dt_warnings,
@@ -35,6 +36,7 @@ __all__ = [
     "Plan",
     "Prepared",
     "build",
+    "history_bytes",
     "plan",
     "prepare",
     "solver_problems",
@@ -44,8 +46,36 @@ __all__ = [
 SUSPICIOUS_SPEED = 45.0
 #: Above this magnitude (m/s²) a braking or accelerating road vehicle is suspicious.
 SUSPICIOUS_ACCELERATION = 5.0
-#: History memory (bytes) above which a run is refused with advice.
-MAX_HISTORY_BYTES = 4 * 2**30
+#: Default history memory (bytes) above which a run is refused with advice; the limit in force
+#: is ``history_bytes`` of :mod:`vbi.limits` (``VBI_MAX_HISTORY_BYTES``).
+MAX_HISTORY_BYTES = LIMITS["history_bytes"].default
+#: Histories kept per wheel and step besides the DOFs (contact position, elevation, force).
+_WHEEL_HISTORIES = 3
+
+
+def history_bytes(n_steps: float, n_dof: int, n_sensors: int, n_wheels: int) -> float:
+    """Memory (bytes) of a run's histories: per step (plus the initial state) displacement,
+    velocity and acceleration of every DOF, the kept sensor outputs (each quantity of
+    :mod:`vbi.quantities` and its quasi-static reference) and the wheel histories, float64."""
+    from vbi.quantities import QUANTITIES
+
+    per_sensor = sum(1 + (q.static is not None) for q in QUANTITIES)
+    per_step = 3 * n_dof + per_sensor * n_sensors + _WHEEL_HISTORIES * n_wheels
+    return (float(n_steps) + 1.0) * per_step * 8.0
+
+
+def _check_history(case: Case, t_end: float, dt: float, n_dof, n_sensors, n_wheels) -> None:
+    """Refuse a run whose histories exceed ``history_bytes`` before anything is allocated."""
+    steps = t_end / dt
+    too_big = over_limit("history_bytes", history_bytes(steps, n_dof, n_sensors, n_wheels))
+    if too_big:
+        raise case.document.error(
+            ("solver", "dt"),
+            f"{steps:.4g} steps of {dt:g} s over {t_end:g} s, {n_dof} DOFs, {n_sensors} "
+            f"sensors: {too_big}; use a larger dt, a coarser mesh, fewer sensors or a shorter "
+            "crossing (vehicle start closer to the bridge, a faster vehicle, less "
+            "free_vibration)",
+        )
 
 
 @dataclass(frozen=True)
@@ -365,20 +395,17 @@ def plan(case: Case, *, seed=None) -> Plan:
     models, entry_of, motions = _vehicles(case, length, warnings)
     t_end = crossing_end_time(motions, [_last_offset(m) for m in models], length)
     t_end += case.solver.free_vibration
+    n_dof = bridge.ndof + sum(m.M.shape[0] for m in models)
+    n_wheels = sum(len(m.wheel_offset) for m in models)
+    if case.solver.dt is not None:  # before the road is built
+        _check_history(case, t_end, case.solver.dt, n_dof, len(sensors), n_wheels)
     road, rough = _road(case, models, motions, t_end, length, seed)
     vehicle_hz = np.concatenate([np.asarray(m.frequencies_hz(), float) for m in models])
     max_speed = max(float(np.abs(mo.velocity(np.array([0.0, t_end]))).max()) for mo in motions)
     params = _newmark(case)
     dt = _time_step(case, params, bridge, vehicle_hz, max_speed, rough, warnings)
+    _check_history(case, t_end, dt, n_dof, len(sensors), n_wheels)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
-    n_dof = bridge.ndof + sum(m.M.shape[0] for m in models)
-    if (n_steps + 1) * 3 * n_dof * 8 > MAX_HISTORY_BYTES:
-        raise doc.error(
-            ("solver", "dt"),
-            f"{n_steps} steps of {n_dof} DOFs need more than "
-            f"{MAX_HISTORY_BYTES / 2**30:g} GiB of history; use a larger dt or a "
-            "coarser mesh",
-        )
     t = np.arange(n_steps + 1) * dt
     lo, hi = _wheel_range(models, motions, t[-1])
     if lo < road.x_start or hi > road.x_end:  # the last step passes t_end by up to dt

@@ -47,6 +47,7 @@ from vbi.config import (
     validate,
 )
 from vbi.errors import InputError, Problem, format_path
+from vbi.limits import over_limit
 from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = ["FORMAT", "Study", "StudyFileSpec", "check_document", "load_study", "study_from"]
@@ -73,6 +74,13 @@ class RangeSpec(Spec):
         if self.to < self.start:
             raise bad("'to' ({to}) is below 'from' ({start})", to=self.to, start=self.start)
         return self
+
+    def count(self) -> float:
+        """How many values :meth:`values` gives (a float: it may be astronomically large)."""
+        if self.num is not None:
+            return float(self.num)
+        steps = (self.to - self.start) / self.step * (1 + 1e-12) + 1e-9
+        return math.floor(steps) + 1.0 if math.isfinite(steps) else math.inf
 
     def values(self) -> list[float]:
         if self.num is not None:
@@ -336,6 +344,11 @@ def _sweep_values(doc: Document, key: str, raw: Any) -> tuple[Any, ...]:
         return tuple(raw)
     if isinstance(raw, Mapping):
         spec = validate(RangeSpec, doc.sub("sweep", key))
+        too_many = over_limit("study_runs", spec.count())
+        if too_many:  # refused before the values are made
+            raise doc.error(
+                ("sweep", key), f"a range of {too_many}; use a larger step or a smaller num"
+            )
         return tuple(spec.values())
     raise doc.error(
         ("sweep", key),
@@ -394,11 +407,35 @@ def _representative(dist: Any) -> Any:
     return [dist.mean]
 
 
+def _check_run_count(doc: Document, top: StudyFileSpec) -> None:
+    """Refuse a study of more runs than ``study_runs`` (:mod:`vbi.limits`), from the counts
+    alone, before any value, case or results row is made."""
+    counts: list[tuple[KeyPath, float, str]] = []
+    for key, raw in top.sweep.items():
+        if isinstance(raw, list):
+            counts.append((("sweep", key), float(len(raw)), "fewer values"))
+        elif isinstance(raw, Mapping):
+            try:
+                n = validate(RangeSpec, doc.sub("sweep", key)).count()
+            except InputError:
+                continue  # reported with the sweep
+            counts.append((("sweep", key), n, "a larger step or a smaller num"))
+    if top.random is not None:
+        counts.append((("random", "draws"), float(top.random.draws), "fewer draws"))
+    counts.append((("repeats",), float(top.repeats), "fewer repeats"))
+    total = math.prod(n for _, n, _ in counts)
+    too_many = over_limit("study_runs", total)
+    if too_many:
+        at, _, advice = max(counts, key=lambda c: c[1])
+        raise doc.error(at, f"the study asks for {too_many}; use {advice}")
+
+
 def study_from(doc: Document) -> Study:
     """Validate a study document (and its base case); every problem is reported."""
     from vbi.checks import case_from_document
 
     top = validate(StudyFileSpec, doc)
+    _check_run_count(doc, top)
     base = _base_document(doc, top)
     case_from_document(base)
     problems: list[Problem] = []

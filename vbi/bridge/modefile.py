@@ -29,6 +29,8 @@ import numpy as np
 
 from vbi.bridge.element import shape_functions
 from vbi.bridge.protocol import OffDeck
+from vbi.errors import InputError
+from vbi.limits import check_input_file
 
 __all__ = ["FIELDS", "MeshModes", "ModeFileError", "read_mode_file", "write_mode_file"]
 
@@ -326,6 +328,10 @@ def read_mode_file(path: str | Path) -> MeshModes:
 
     path = Path(path)
     src = str(path)
+    try:
+        check_input_file(path, "mode file")
+    except InputError as exc:
+        raise ModeFileError(str(exc.problems[0])) from None
     try:
         mesh = meshio.read(path)
     except Exception as exc:  # meshio raises many types; the message is what matters

@@ -12,8 +12,10 @@ from typing import Any
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
+from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent
 
 from vbi.errors import InputError, Problem
+from vbi.limits import LIMITS, limit, over_limit, read_input_bytes
 
 __all__ = ["Document", "KeyPath", "dump_yaml", "parse_yaml", "read_yaml"]
 
@@ -84,8 +86,12 @@ class Document:
         return InputError(self.problem(path, message))
 
 
-def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int]) -> Any:
-    """Convert ruamel's round-trip nodes to plain Python, recording lines."""
+def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int], budget: list[int]) -> Any:
+    """Convert ruamel's round-trip nodes to plain Python, recording lines; ``budget[0]`` is
+    how many more values may be made (aliases expand here), an ``OverflowError`` below 0."""
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise OverflowError
     if isinstance(node, CommentedMap):
         out = {}
         for key, value in node.items():
@@ -94,7 +100,7 @@ def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int]) -> Any:
                 lines[(*path, key)] = node.lc.key(key)[0] + 1
             except (KeyError, TypeError, AttributeError):
                 pass
-            out[str(key)] = _plain(value, (*path, key), lines)
+            out[str(key)] = _plain(value, (*path, key), lines, budget)
         return out
     if isinstance(node, CommentedSeq):
         out_list = []
@@ -103,7 +109,7 @@ def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int]) -> Any:
                 lines[(*path, i)] = node.lc.item(i)[0] + 1
             except (KeyError, TypeError, AttributeError, IndexError):
                 pass
-            out_list.append(_plain(value, (*path, i), lines))
+            out_list.append(_plain(value, (*path, i), lines, budget))
         return out_list
     if isinstance(node, bool) or node is None:
         return node
@@ -116,11 +122,43 @@ def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int]) -> Any:
     return node
 
 
+def _lim_value(lim) -> int:
+    return limit(lim.name)
+
+
+def _check_structure(yaml: YAML, text: str, source: str) -> None:
+    """Refuse, from the event stream (no document built), nesting deeper than ``yaml_depth``
+    and more aliases than ``yaml_aliases`` (see :mod:`vbi.limits`)."""
+    max_depth, max_aliases = limit("yaml_depth"), limit("yaml_aliases")
+    depth = aliases = 0
+    for event in yaml.parse(text):
+        if isinstance(event, CollectionStartEvent):
+            depth += 1
+            if depth > max_depth:
+                line = event.start_mark.line + 1 if event.start_mark is not None else None
+                too = over_limit("yaml_depth", depth)
+                raise InputError(Problem(source, (), f"YAML nesting of {too}", line))
+        elif isinstance(event, CollectionEndEvent):
+            depth -= 1
+        elif isinstance(event, AliasEvent):
+            aliases += 1
+            if aliases > max_aliases:
+                line = event.start_mark.line + 1 if event.start_mark is not None else None
+                too = over_limit("yaml_aliases", aliases)
+                raise InputError(Problem(source, (), f"YAML aliases: {too}", line))
+
+
 def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> Document:
-    """Parse YAML 1.2 text into a :class:`Document`; syntax errors become :class:`InputError`."""
+    """Parse YAML 1.2 text into a :class:`Document`; syntax errors become :class:`InputError`.
+
+    Nesting depth, the number of aliases and the number of values once aliases are expanded
+    are limited (:mod:`vbi.limits`: ``yaml_depth``, ``yaml_aliases``, ``yaml_nodes``), so a
+    "billion laughs" document is refused before it is expanded.
+    """
     yaml = YAML(typ="rt")
     yaml.allow_duplicate_keys = False
     try:
+        _check_structure(yaml, text, source)
         node = yaml.load(text)
     except MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
@@ -129,22 +167,41 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
         raise InputError(Problem(source, (), f"YAML syntax error: {what}", line)) from None
     except YAMLError as exc:
         raise InputError(Problem(source, (), f"YAML syntax error: {exc}")) from None
+    except RecursionError:
+        lim = LIMITS["yaml_depth"]
+        raise InputError(
+            Problem(
+                source,
+                (),
+                f"YAML nested deeper than {_lim_value(lim)} levels (set {lim.env} to raise "
+                "the limit)",
+            )
+        ) from None
     lines: dict[KeyPath, int] = {}
-    data = _plain(node, (), lines)
+    try:
+        data = _plain(node, (), lines, [limit("yaml_nodes")])
+    except OverflowError:
+        lim = LIMITS["yaml_nodes"]
+        raise InputError(
+            Problem(
+                source,
+                (),
+                f"YAML with aliases expanded has more than {_lim_value(lim):g} values "
+                f"(set {lim.env} to raise the limit)",
+            )
+        ) from None
     return Document(data, source, path, lines)
 
 
 def read_yaml(path: str | os.PathLike) -> Document:
-    """Read a YAML file; a missing or unreadable file is an :class:`InputError`."""
+    """Read a YAML file; a missing, unreadable, non-regular or too large file (limit
+    ``input_bytes`` of :mod:`vbi.limits`) is an :class:`InputError`."""
     source = str(path)
     p = Path(path)
+    data = read_input_bytes(p, "file")
     try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(Problem(source, (), "file not found")) from None
-    except IsADirectoryError:
-        raise InputError(Problem(source, (), "is a directory, expected a YAML file")) from None
-    except (OSError, UnicodeDecodeError) as exc:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
         raise InputError(Problem(source, (), f"cannot read file: {exc}")) from None
     return parse_yaml(text, source, p.resolve())
 

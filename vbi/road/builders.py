@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from vbi.errors import InputError, Problem
+from vbi.limits import over_limit
 from vbi.measured import read_profile_csv, resolve_path
 from vbi.road import iso8608
 from vbi.road.extent import RoadExtent
@@ -71,6 +72,20 @@ def _iso8608(spec, ctx, seed) -> tuple[Profile, ...]:
     coherence = None
     if pair:
         coherence = coherence_function(ctx.coherence.model, ctx.coherence.separation, spec.waviness)
+    lo, hi = ctx.x_range
+    n_tracks = 2 if pair else 1
+    samples = n_tracks * max((hi - lo) / spec.dx, iso8608.PERIOD_CYCLES / (spec.band[0] * spec.dx))
+    too_many = over_limit("road_samples", samples)
+    if too_many:  # refused before the spectrum is allocated
+        raise InputError(
+            Problem(
+                "iso8608 profile",
+                ("dx",),
+                f"x = [{lo:g}, {hi:g}] m at dx = {spec.dx:g} m (band from {spec.band[0]:g} "
+                f"cycle/m), {n_tracks} track(s): {too_many}; use a larger dx, a vehicle start "
+                "closer to the bridge or a faster vehicle",
+            )
+        )
     x, tracks = iso8608.generate(
         gd0, spec.waviness, spec.band, spec.dx, ctx.x_range, seed, 2 if pair else 1, coherence
     )
