@@ -31,6 +31,8 @@ from typing import Any, Literal
 
 from pydantic import field_validator, model_validator
 
+from vbi.errors import InputError
+from vbi.limits import check_input_file
 from vbi.spec import Finite, Positive, PositiveInt, Spec, bad
 
 __all__ = ["Axis", "ModalDamping", "ModalSpec", "modal_spec_from"]
@@ -200,8 +202,12 @@ def modal_spec_from(doc, bridge_reference) -> ModalSpec:
     if isinstance(file, str):
         path = Path(file).expanduser()
         path = path if path.is_absolute() else doc.base_dir / path
-        if not path.is_file():
+        if not path.exists():
             raise doc.error(("file",), f"mode file not found: {path}")
+        try:
+            check_input_file(path, "mode file")
+        except InputError as exc:
+            raise doc.error(("file",), exc.problems[0].message) from None
         data["file"] = str(path.resolve())
     sub = Document(data, doc.source, doc.path, doc.lines, doc.prefix, doc.overridden)
     return validate(ModalSpec, sub)

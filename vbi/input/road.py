@@ -51,6 +51,7 @@ from vbi.input.road_components import (
     EnvelopeSpec,
     FileSpec,
 )
+from vbi.limits import check_input_file
 from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
@@ -325,8 +326,13 @@ def check_files(spec: RoadSpec, doc: Document) -> None:
         if not isinstance(component, FileSpec):
             continue
         file = resolve_path(component.path, doc.base_dir)
-        if not file.is_file():
+        if not file.exists():
             problems.append(doc.problem((*path, "path"), f"no such file: {file}"))
+            continue
+        try:
+            check_input_file(file, "profile file")
+        except InputError as exc:
+            problems.append(doc.problem((*path, "path"), f"{file}: {exc.problems[0].message}"))
             continue
         try:
             read_profile_csv(file, component.x_unit, component.elevation_unit)
