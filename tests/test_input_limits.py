@@ -118,9 +118,13 @@ def test_deep_nesting_is_refused_and_the_limit_can_be_raised(tmp_path):
     line = refused("validate", "deep.yaml", cwd=tmp_path)
     assert "YAML nesting of 65 levels, over the limit of 64 levels" in line
     assert "VBI_MAX_YAML_DEPTH" in line
-    # raised, the same file parses (and is then refused for what it is, not for its depth)
+    # raised past what the parser's recursion takes: still one line, no RecursionError
     line = refused("validate", "deep.yaml", cwd=tmp_path, env={"VBI_MAX_YAML_DEPTH": "300"})
-    assert "nesting" not in line and "Recursion" not in line
+    assert "nested too deeply for the parser" in line and "RecursionError" not in line
+    # raised, a 70-deep file passes the limit and is refused for what it is, not its depth
+    (tmp_path / "d70.yaml").write_text("x: " + "[" * 70 + "]" * 70 + "\n")
+    line = refused("validate", "d70.yaml", cwd=tmp_path, env={"VBI_MAX_YAML_DEPTH": "100"})
+    assert "nest" not in line and "Recursion" not in line
 
 
 @pytest.mark.parametrize("where", ["case", "road file"])
@@ -251,3 +255,12 @@ def test_the_history_limit_sits_at_the_counted_size(monkeypatch):
     monkeypatch.setenv("VBI_MAX_HISTORY_BYTES", str(int(size - 2 * per_step)))
     with pytest.raises(InputError, match=r"solver\.dt: .* over the limit of"):
         plan(load_case(str(CASES / "2-axle-truck-ss-25m.yaml")))
+
+
+@pytest.mark.parametrize(
+    ("args", "key"), [(["--dx", "1e-6"], "--dx"), (["--length", "1e9"], "--length")]
+)
+def test_a_profile_command_of_too_many_samples_is_refused(tmp_path, args, key):
+    line = refused("profile", str(CASES / "roads" / "iso-class-b.yaml"), *args, cwd=tmp_path)
+    assert line.startswith(f"error: {key}: a profile over [0, ")
+    assert "VBI_MAX_ROAD_SAMPLES" in line

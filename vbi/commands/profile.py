@@ -22,7 +22,8 @@ import numpy as np
 
 from vbi.commands._common import format_table, print_json
 from vbi.config import Document, detect_kind, read_yaml
-from vbi.errors import InputError
+from vbi.errors import InputError, Problem
+from vbi.limits import over_limit
 
 #: Range of a profile definition without --length (m).
 DEFAULT_LENGTH = 100.0
@@ -86,6 +87,18 @@ def run(args: argparse.Namespace) -> int:
     check_files(spec, road_doc)
     x_start, x_end, bridge_start, bridge_end = extent_of()
     n_tracks = track_count(spec, road_doc.base_dir)
+    # the output grid (every --dx) and the IRI's (every 0.025 m), counted before either is made
+    samples = n_tracks * (x_end - x_start) / min(args.dx, 0.025)
+    too_many = over_limit("road_samples", samples)
+    if too_many:
+        raise InputError(
+            Problem(
+                "--dx" if args.dx < 0.025 else "--length",
+                (),
+                f"a profile over [{x_start:g}, {x_end:g}] m every {min(args.dx, 0.025):g} m: "
+                f"{too_many}; use a shorter --length or a larger --dx",
+            )
+        )
     extent = RoadExtent(x_start, x_end, bridge_start, bridge_end, n_tracks)
     road = build_road(spec, extent, seed=args.seed, base_dir=road_doc.base_dir)
     x = _grid(x_start, x_end, args.dx)

@@ -173,8 +173,8 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
             Problem(
                 source,
                 (),
-                f"YAML nested deeper than {_lim_value(lim)} levels (set {lim.env} to raise "
-                "the limit)",
+                f"YAML nested too deeply for the parser (within the {lim.env} limit of "
+                f"{_lim_value(lim)} levels, beyond Python's recursion limit); nest less",
             )
         ) from None
     lines: dict[KeyPath, int] = {}
