@@ -196,7 +196,8 @@ def compare(
     out and named, with the reason, in :attr:`Comparison.skipped`; a method asked for by
     name, or the reference, raises.
     """
-    from vbi.pipeline import method_options, run_prepared
+    from vbi.coupling import options_from
+    from vbi.pipeline import run_prepared
     from vbi.prepare import prepare
 
     explicit = methods is not None
@@ -212,7 +213,7 @@ def compare(
     for name in names:
         callback = progress(name) if progress is not None else None
         try:
-            results = run_prepared(prep, name, method_options(case.solver, name), progress=callback)
+            results = run_prepared(prep, name, options_from(name, case.solver), progress=callback)
         except (InputError, RunError) as exc:  # the method's own reason is the cause
             reason = str(exc.__cause__ or exc)
             if not (explicit or name == reference):

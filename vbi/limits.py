@@ -196,3 +196,13 @@ def read_input_bytes(path: str | os.PathLike, what: str = "file") -> bytes:
     if len(data) > allowed:
         raise InputError(Problem(source, (), f"{what} of {over_limit('input_bytes', len(data))}"))
     return data
+
+
+def read_input_text(path: str | os.PathLike, what: str = "file", encoding: str = "utf-8") -> str:
+    """:func:`read_input_bytes` decoded; bytes that are not ``encoding`` are an
+    :class:`InputError` ("cannot read ``what``: ...")."""
+    data = read_input_bytes(path, what)
+    try:
+        return data.decode(encoding)
+    except UnicodeDecodeError as exc:
+        raise InputError(Problem(str(path), (), f"cannot read {what}: {exc}")) from None

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from vbi.errors import InputError, Problem
-from vbi.limits import read_input_bytes
+from vbi.limits import read_input_text
 
 __all__ = ["LENGTH_UNITS", "MIN_ROWS", "MeasuredProfile", "read_profile_csv", "resolve_path"]
 
@@ -97,11 +97,7 @@ def read_profile_csv(
         few rows.
     """
     source = str(path)
-    data = read_input_bytes(path, "profile file")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(Problem(source, (), f"cannot read profile file: {exc}")) from None
+    text = read_input_text(path, "profile file", "utf-8-sig")
     lines = [
         (i + 1, line)
         for i, line in enumerate(text.splitlines())

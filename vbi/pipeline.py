@@ -27,13 +27,7 @@ from vbi.errors import RunError
 from vbi.reduce import reduce_results
 from vbi.results import Results
 
-__all__ = ["method_options", "run_prepared"]
-
-
-def method_options(solver, method: str) -> dict[str, Any]:
-    """The options of ``method`` (a key of :data:`vbi.coupling.METHODS`) set by a case's
-    ``solver`` section: those the method declares, with the section's values."""
-    return options_from(method, solver)
+__all__ = ["run_prepared"]
 
 
 def run_prepared(
@@ -65,7 +59,7 @@ def run_prepared(
     case = prep.case
     method = method or case.solver.coupling
     if options is None:
-        options = method_options(case.solver, method)
+        options = options_from(method, case.solver)
     start = time.perf_counter()
     try:
         result = march(prep.system, method, progress=progress, **options)

@@ -16,7 +16,15 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-__all__ = ["COLUMNS", "QUANTITIES", "Column", "SensorQuantity", "columns", "static_key"]
+__all__ = [
+    "COLUMNS",
+    "QUANTITIES",
+    "Column",
+    "SensorQuantity",
+    "columns",
+    "dof_unit",
+    "static_key",
+]
 
 
 class SensorQuantity(NamedTuple):
@@ -144,6 +152,11 @@ class Column(NamedTuple):
     units: str
     positive: str | None
     description: str
+
+
+def dof_unit(name: str) -> str:
+    """Unit of a displacement DOF from its name: ``rad`` for theta/beta/phi DOFs, else ``m``."""
+    return "rad" if name.split("_")[0].lower() in ("theta", "beta", "phi") else "m"
 
 
 def static_key(key: str) -> str:

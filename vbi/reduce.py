@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from vbi.bridge.protocol import recovery_of
-from vbi.quantities import QUANTITIES, SensorQuantity, static_key
+from vbi.quantities import QUANTITIES, SensorQuantity, dof_unit, static_key
 from vbi.results import (
     Envelope,
     EnvelopeQuantity,
@@ -574,7 +574,7 @@ def validity_warnings(p, sensors, envelope, force, wheels, vehicle_dofs) -> list
         if not np.size(history):
             continue
         for j, name in enumerate(m.dof_names):
-            rotation = name.split("_")[0].lower() in ("theta", "beta", "phi")
+            rotation = dof_unit(name) == "rad"
             peak = float(np.max(np.abs(history[:, 0, j])))
             limit = MAX_VEHICLE_ROTATION if rotation else MAX_VEHICLE_DISPLACEMENT
             if peak > limit:

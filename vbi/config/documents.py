@@ -15,7 +15,7 @@ from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent
 
 from vbi.errors import InputError, Problem
-from vbi.limits import LIMITS, limit, over_limit, read_input_bytes
+from vbi.limits import LIMITS, limit, over_limit, read_input_text
 
 __all__ = ["Document", "KeyPath", "dump_yaml", "parse_yaml", "read_yaml"]
 
@@ -126,6 +126,11 @@ def _lim_value(lim) -> int:
     return limit(lim.name)
 
 
+def _line(event) -> int | None:
+    """1-based line of a parser event, where known."""
+    return event.start_mark.line + 1 if event.start_mark is not None else None
+
+
 def _check_structure(yaml: YAML, text: str, source: str) -> None:
     """Refuse, from the event stream (no document built), nesting deeper than ``yaml_depth``
     and more aliases than ``yaml_aliases`` (see :mod:`vbi.limits`)."""
@@ -135,17 +140,15 @@ def _check_structure(yaml: YAML, text: str, source: str) -> None:
         if isinstance(event, CollectionStartEvent):
             depth += 1
             if depth > max_depth:
-                line = event.start_mark.line + 1 if event.start_mark is not None else None
                 too = over_limit("yaml_depth", depth)
-                raise InputError(Problem(source, (), f"YAML nesting of {too}", line))
+                raise InputError(Problem(source, (), f"YAML nesting of {too}", _line(event)))
         elif isinstance(event, CollectionEndEvent):
             depth -= 1
         elif isinstance(event, AliasEvent):
             aliases += 1
             if aliases > max_aliases:
-                line = event.start_mark.line + 1 if event.start_mark is not None else None
                 too = over_limit("yaml_aliases", aliases)
-                raise InputError(Problem(source, (), f"YAML aliases: {too}", line))
+                raise InputError(Problem(source, (), f"YAML aliases: {too}", _line(event)))
 
 
 def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> Document:
@@ -198,12 +201,7 @@ def read_yaml(path: str | os.PathLike) -> Document:
     ``input_bytes`` of :mod:`vbi.limits`) is an :class:`InputError`."""
     source = str(path)
     p = Path(path)
-    data = read_input_bytes(p, "file")
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise InputError(Problem(source, (), f"cannot read file: {exc}")) from None
-    return parse_yaml(text, source, p.resolve())
+    return parse_yaml(read_input_text(p, "file"), source, p.resolve())
 
 
 def _builtin(data: Any) -> Any:

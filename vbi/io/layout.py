@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from vbi.quantities import COLUMNS
+from vbi.quantities import COLUMNS, dof_unit
 
 _NODE_DOF = re.compile(r"(w|theta)\[(\d+)\]")
 
@@ -45,11 +45,6 @@ FILE_KEYS = (
 #: Stored sensor histories (key, units, sign convention, description): the table of
 #: :mod:`vbi.quantities`, in file order.
 SENSOR_QUANTITIES = COLUMNS
-
-
-def dof_unit(name: str) -> str:
-    """Unit of a displacement DOF from its name: ``rad`` for theta/beta/phi DOFs, else ``m``."""
-    return "rad" if name.split("_")[0].lower() in ("theta", "beta", "phi") else "m"
 
 
 def node_dof_map(names: Sequence[str], n_nodes: int) -> np.ndarray | None:
