@@ -22,8 +22,13 @@ import vbi
 
 ROOT = Path(__file__).resolve().parent.parent
 BASELINES = json.loads((Path(__file__).parent / "baselines" / "cases.json").read_text())
-#: Relative tolerance: round-off of BLAS builds, nothing more.
+#: Relative tolerance: round-off of BLAS builds and of the CPU kernels OpenBLAS picks at run
+#: time (its DYNAMIC_ARCH builds differ in summation order between CPUs), nothing more.
 RTOL = 1e-9
+#: Accelerations are second differences of displacements (ü₁ = (u₁ − u₀)/(βΔt²) − …): the
+#: displacements' round-off comes back amplified, 1.5e-8 seen between two CPUs on the moving
+#: sprung mass, whose bridge accelerations are small against its deflection rate.
+RTOL_ACCELERATION = 1e-7
 
 
 def close(a, b, where: str) -> None:
@@ -36,7 +41,8 @@ def close(a, b, where: str) -> None:
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             close(x, y, f"{where}[{i}]")
     elif isinstance(a, float) and not math.isnan(a):
-        assert b == pytest.approx(a, rel=RTOL, abs=1e-300), where
+        rtol = RTOL_ACCELERATION if ".acceleration." in where else RTOL
+        assert b == pytest.approx(a, rel=rtol, abs=1e-300), where
     elif isinstance(a, float):
         assert math.isnan(b), where
     else:

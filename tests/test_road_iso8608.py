@@ -111,7 +111,8 @@ def test_class_values():
     road = build_road(iso("B", "class_value: arithmetic\nseed: 1\n"), RoadExtent(0, 50, 0, 50))
     ref = build_road(spec_of("profile: iso8608\ngd0: 80e-6\nseed: 1\n"), RoadExtent(0, 50, 0, 50))
     x = np.linspace(0, 50, 101)
-    assert np.allclose(road.elevation(x), ref.elevation(x), rtol=1e-12, atol=0)
+    # the two gd0 differ in the last bit (80e-6 against (32e-6 + 128e-6) / 2): round-off only
+    assert np.allclose(road.elevation(x), ref.elevation(x), rtol=1e-12, atol=1e-15)
 
 
 def test_band_and_waviness_keys():

@@ -31,7 +31,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from vbi.beam_rules import POSITION_TOLERANCE
 from vbi.bridge.assembly import assemble, element_dofs, half_bandwidth
@@ -385,6 +384,8 @@ class Bridge:
     def stiffness_solve(self, f: np.ndarray) -> np.ndarray:
         """u = K⁻¹ f for one load vector (ndof,) or many (ndof, k) (m, rad)."""
         if "lu" not in self._cache:
+            import scipy.sparse.linalg as spla  # lazy: start-up time
+
             self._cache["lu"] = spla.splu(self.K.tocsc())
         return self._cache["lu"].solve(np.asarray(f, dtype=float))
 

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 __all__ = ["DENSE_LIMIT", "Modes", "natural_modes"]
 
@@ -60,7 +59,16 @@ def _dense(K: sp.spmatrix, M: sp.spmatrix, n: int) -> tuple[np.ndarray, np.ndarr
 
 
 def _sparse(K: sp.spmatrix, M: sp.spmatrix, n: int) -> tuple[np.ndarray, np.ndarray]:
-    values, vectors = spla.eigsh(K.tocsc(), k=n, M=M.tocsc(), sigma=0.0, which="LM")
+    """Lowest n eigenpairs by ARPACK in shift-invert mode about σ = 0.
+
+    The Lanczos start vector is fixed (a seeded pseudo-random vector, generic so that no mode
+    is missed): ARPACK's own default is random, which made the frequencies, the Rayleigh
+    damping built on them and so every result vary in the 4th digit between identical runs.
+    """
+    import scipy.sparse.linalg as spla  # lazy: start-up time
+
+    start = np.random.default_rng(20261218).uniform(-1.0, 1.0, K.shape[0])
+    values, vectors = spla.eigsh(K.tocsc(), k=n, M=M.tocsc(), sigma=0.0, which="LM", v0=start)
     order = np.argsort(values)
     return values[order], vectors[:, order]
 

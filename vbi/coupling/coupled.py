@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from vbi.coupling.errors import MethodNotApplicable
 from vbi.coupling.method import CouplingMethod
@@ -95,6 +94,8 @@ class CoupledMethod(CouplingMethod):
                 + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
                 + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
             )
+            import scipy.sparse.linalg as spla  # lazy: start-up time
+
             lu = spla.splu(khat)
             self.work.factorizations += 1
             q1 = lu.solve(rhs)

@@ -27,8 +27,6 @@ with the default step of 0.025 m it is about 0.1 % for ISO 8608 profiles and 0.4
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.linalg import expm
 
 __all__ = [
     "BASE_LENGTH",
@@ -82,6 +80,8 @@ def iri_of_samples(z: np.ndarray, dx: float) -> float:
     if z.size < 4 or length < BASE_LENGTH + 2 * dx:
         raise ValueError(f"profile too short for an IRI: {length:g} m")
     x = np.arange(z.size) * dx
+    from scipy.interpolate import CubicSpline  # lazy: only a measured-profile IRI needs it
+
     integral = CubicSpline(x, z).antiderivative()
     xs = x[x + BASE_LENGTH <= length + 1e-9 * dx]
     smooth = (integral(xs + BASE_LENGTH) - integral(xs)) / BASE_LENGTH
@@ -148,6 +148,8 @@ def _first_order_hold(a: np.ndarray, b: np.ndarray, h: float):
     m[:n, :n] = a
     m[:n, n] = b
     m[n, n + 1] = 1.0 / h
+    from scipy.linalg import expm
+
     e = expm(m * h)
     phi, gamma1, gamma2 = e[:n, :n], e[:n, n], e[:n, n + 1]
     return phi, gamma1 - gamma2, gamma2

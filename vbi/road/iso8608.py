@@ -43,7 +43,6 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from scipy.fft import irfft, next_fast_len
 
 from vbi.road.tracks import correlated_track
 
@@ -112,6 +111,8 @@ def band_power(low, high, gd0: float, waviness: float = 2.0) -> np.ndarray:
 
 def period_points(dx: float, n_low: float, count: int) -> int:
     """Grid points N of one period: N dx >= PERIOD_CYCLES/n_low and N >= count."""
+    from scipy.fft import next_fast_len  # lazy: scipy.fft costs start-up time
+
     return next_fast_len(max(math.ceil(PERIOD_CYCLES / (n_low * dx) - 1e-9), count))
 
 
@@ -175,6 +176,8 @@ def generate(
         if coherence is None:
             raise ValueError("a pair of tracks needs a coherence function")
         coefficients.append(correlated_track(left, coherence(k / (n_points * dx)), rng))
+    from scipy.fft import irfft
+
     j = np.arange(j0, j1 + 1)
     tracks = []
     for c in coefficients:

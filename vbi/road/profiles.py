@@ -16,10 +16,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PPoly
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 
 __all__ = [
     "Box",
@@ -208,6 +210,8 @@ class SplineProfile:
     """
 
     def __init__(self, x: np.ndarray, z: np.ndarray):
+        from scipy.interpolate import CubicSpline  # lazy: costs start-up time
+
         spline = CubicSpline(np.asarray(x, float), np.asarray(z, float), bc_type="not-a-knot")
         self.x_min = float(x[0])
         self.x_max = float(x[-1])

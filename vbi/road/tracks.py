@@ -37,7 +37,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.special import gamma, kve
 
 __all__ = ["COHERENCE_MODELS", "coherence_function", "correlated_track", "isotropic_coherence"]
 
@@ -61,6 +60,8 @@ def isotropic_coherence(n: np.ndarray, separation: float, waviness: float) -> np
     """
     nu = 0.5 * waviness
     arg = 2 * np.pi * np.asarray(n, float) * separation
+    from scipy.special import gamma, kve  # lazy: only coherent tracks need it
+
     with np.errstate(invalid="ignore", over="ignore"):
         rho = 2 / gamma(nu) * (0.5 * arg) ** nu * kve(nu, arg) * np.exp(-arg)
     return np.where(arg > 0, np.nan_to_num(rho, nan=0.0), 1.0).clip(0.0, 1.0)
