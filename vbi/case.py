@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from vbi.config import (
     Document,
@@ -51,7 +51,7 @@ from vbi.input import (
     road_spec_from,
     vehicle_spec_from,
 )
-from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec
+from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = [
     "Case",
@@ -69,10 +69,39 @@ __all__ = [
 
 
 class NewmarkSpec(Spec):
-    """Explicit Newmark parameters."""
+    """Explicit Newmark-family parameters: ``{gamma, beta}`` (plain Newmark),
+    ``{scheme: generalized-alpha, rho_inf}`` (Chung & Hulbert 1993; ρ∞ ∈ [0, 1], default 0.8)
+    or ``{scheme: hht-alpha, alpha}`` (α ∈ [0, 1/3], default 0.05; or ``rho_inf`` ∈ [0.5, 1])."""
 
-    gamma: Positive()
-    beta: Positive()
+    scheme: Literal["newmark", "generalized-alpha", "hht-alpha"] = "newmark"
+    gamma: Positive() | None = None
+    beta: Positive() | None = None
+    rho_inf: Fraction(0.0, 1.0) | None = None
+    alpha: Fraction(0.0, 1.0 / 3.0) | None = None
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        given = {k for k in ("gamma", "beta", "rho_inf", "alpha") if getattr(self, k) is not None}
+        allowed = {
+            "newmark": {"gamma", "beta"},
+            "generalized-alpha": {"rho_inf"},
+            "hht-alpha": {"alpha", "rho_inf"},
+        }[self.scheme]
+        extra = sorted(given - allowed)
+        if extra:
+            raise bad(
+                "{scheme} takes {allowed}, not {extra}",
+                scheme=f"scheme {self.scheme}",
+                allowed=" and ".join(sorted(allowed)),
+                extra=", ".join(extra),
+            )
+        if self.scheme == "newmark" and given != {"gamma", "beta"}:
+            raise bad("needs both gamma and beta (or scheme: generalized-alpha or hht-alpha)")
+        if self.scheme == "hht-alpha" and given == {"alpha", "rho_inf"}:
+            raise bad("hht-alpha takes alpha or rho_inf, not both")
+        if self.scheme == "hht-alpha" and self.rho_inf is not None and self.rho_inf < 0.5:
+            raise bad("rho_inf of hht-alpha must be in [0.5, 1], got {value}", value=self.rho_inf)
+        return self
 
 
 class SolverSpec(Spec):

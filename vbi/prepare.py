@@ -21,7 +21,7 @@ from vbi.config import Document
 from vbi.contact import ContactHistory, Motion, contact_history, crossing_end_time
 from vbi.coupling import CoupledSystem, assemble_system
 from vbi.errors import InputError, Problem
-from vbi.integrate import NEWMARK_PRESETS, NewmarkCoefficients, NewmarkParameters
+from vbi.integrate import NEWMARK_PRESETS, NEWMARK_SCHEMES, NewmarkCoefficients, NewmarkParameters
 from vbi.limits import LIMITS, over_limit
 from vbi.timestep import (
     choose_dt,
@@ -179,7 +179,8 @@ def solver_problems(doc: Document) -> list[Problem]:
             doc.problem(
                 ("solver", "newmark"),
                 f"unknown Newmark family '{newmark}'; expected one of: "
-                f"{', '.join(NEWMARK_PRESETS)}, or a mapping with gamma and beta",
+                f"{', '.join(NEWMARK_PRESETS)}, or a mapping with gamma and beta (or "
+                "scheme: generalized-alpha with rho_inf, or scheme: hht-alpha with alpha)",
             )
         )
     return problems
@@ -211,8 +212,9 @@ def _newmark(case: Case) -> NewmarkParameters:
     nmk = case.solver.newmark
     if isinstance(nmk, str):
         return NEWMARK_PRESETS[nmk]
+    given = {k: getattr(nmk, k) for k in ("gamma", "beta", "rho_inf", "alpha")}
     try:
-        return NewmarkParameters(nmk.gamma, nmk.beta)
+        return NEWMARK_SCHEMES[nmk.scheme](**{k: v for k, v in given.items() if v is not None})
     except ValueError as exc:
         raise case.document.error(("solver", "newmark"), str(exc)) from None
 

@@ -507,7 +507,7 @@ class Reducer:
             wall_s=wall,
             seeds=seeds,
             info={
-                "newmark": {"gamma": p.newmark.gamma, "beta": p.newmark.beta},
+                "newmark": p.newmark.describe(),
                 **{f"march_{k}": v for k, v in march.info.items()},
             },
         )

@@ -18,6 +18,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from vbi.coupling.effective import contact_load
 from vbi.coupling.errors import MethodNotApplicable
 from vbi.coupling.method import CouplingMethod
 from vbi.coupling.system import CoupledSystem
@@ -83,18 +84,17 @@ class CoupledMethod(CouplingMethod):
         F0 = np.concatenate([np.zeros(nb), system.gravity])
         state, lam_hist = self.state, self.contact_force
         rows = _wheel_rows(system)
+        (m0, m1, m2), (c0, c1, c2) = nm.mass_terms, nm.damping_terms
         for k in range(1, n_t):
             Kc, Cc, Fc = _contact_matrices(system, k, rows)
             K = K0 + Kc
             C = C0 + Cc
-            khat = (K + nm.a0 * M + nm.a1 * C).tocsc()
+            khat = (K + nm.mass_factor * M + nm.a1 * C).tocsc()
             q, qd, qdd = state[k - 1]
-            rhs = (
-                F0
-                + Fc
-                + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
-                + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
-            )
+            rhs = F0 + Fc + M @ (m0 * q + m1 * qd + m2 * qdd) + C @ (c0 * q + c1 * qd + c2 * qdd)
+            if nm.blended:  # generalised-α: the previous step's forces (tyres' as λ), times r
+                prev = F0 - K0 @ q - C0 @ qd + contact_load(system, k - 1, lam_hist[k - 1])
+                rhs += nm.load_blend * (prev + C @ qd)  # C q̇ undoes damping_terms' −r C q̇
             lu = spla.splu(khat)
             self.work.factorizations += 1
             q1 = lu.solve(rhs)

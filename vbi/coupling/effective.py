@@ -2,15 +2,19 @@
 
 For a time step with the constants a0…a5 of :class:`~vbi.integrate.NewmarkCoefficients`:
 
-* K̂_b = K_b + a0 M_b + a1 C_b, the bridge's effective matrix, and the predictor blocks
-  P_b = (a0 M + a1 C, a2 M + a4 C, a3 M + a5 C) acting on the previous (u, u̇, ü);
+* K̂_b = K_b + m0 M_b + a1 C_b, the bridge's effective matrix, and the predictor blocks
+  P_b = (a0 M + a1 C, a2 M + a4 C, a3 M + a5 C) acting on the previous (u, u̇, ü) (for
+  plain Newmark, m0 = a0; a generalised-α scheme changes their coefficients and adds −r K to
+  the first, :meth:`~vbi.integrate.NewmarkCoefficients.blocks`);
 * the same for the vehicles without the tyres (the tyres are in the contact law: Lagrange,
   lockstep) and with the tyres grounded (the paper's form: staggered and whole-history schemes);
 * HG, the (2, 3) coefficients of the known parts h, g of q̇₁ = a1 q₁ + h, q̈₁ = a0 q₁ + g on
   (q₀, q̇₀, q̈₀), and the (2, 4) update matrix giving (q̇₁, q̈₁) from (q₀, q̇₀, q̈₀, q₁).
 
 Factorisations of these matrices (the bridge's solver strategy, the vehicles' inverses) are
-counted where they are performed.
+counted where they are performed. With a generalised-α scheme every load also enters as
+f₁ + r f₀ (r = ``newmark.load_blend``): gravity scaled by 1 + r, and the previous step's
+contact forces, at their previous positions, a known load (:func:`contact_load`).
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ from vbi.coupling.system import CoupledSystem
 __all__ = [
     "EffectiveMatrices",
     "LagrangeOperators",
+    "contact_load",
     "effective_matrices",
     "lagrange_operators",
     "vehicle_inverse",
@@ -64,10 +69,6 @@ class EffectiveMatrices:
     update: np.ndarray
 
 
-def _blocks(M, C, nm) -> tuple:
-    return (nm.a0 * M + nm.a1 * C, nm.a2 * M + nm.a4 * C, nm.a3 * M + nm.a5 * C)
-
-
 def effective_matrices(system: CoupledSystem) -> EffectiveMatrices:
     """Build K̂ and the Newmark predictor and update operators of ``system`` (no factoring)."""
     nm = system.newmark
@@ -77,15 +78,27 @@ def effective_matrices(system: CoupledSystem) -> EffectiveMatrices:
         [[HG[0, 0], HG[0, 1], HG[0, 2], -HG[0, 0]], [HG[1, 0], HG[1, 1], HG[1, 2], -HG[1, 0]]]
     )
     return EffectiveMatrices(
-        Khat_b=(Kb + nm.a0 * Mb + nm.a1 * Cb).tocsc(),
-        P_b=tuple(p.tocsr() for p in _blocks(Mb, Cb, nm)),
-        Khat_v=system.Kv + nm.a0 * system.Mv + nm.a1 * system.Cv,
-        P_v=_blocks(system.Mv, system.Cv, nm),
-        Khat_v_tyres=system.Kv_tyres + nm.a0 * system.Mv + nm.a1 * system.Cv_tyres,
-        P_v_tyres=_blocks(system.Mv, system.Cv_tyres, nm),
+        Khat_b=nm.effective(Mb, Cb, Kb).tocsc(),
+        P_b=tuple(p.tocsr() for p in nm.blocks(Mb, Cb, Kb)),
+        Khat_v=nm.effective(system.Mv, system.Cv, system.Kv),
+        P_v=nm.blocks(system.Mv, system.Cv, system.Kv),
+        Khat_v_tyres=nm.effective(system.Mv, system.Cv_tyres, system.Kv_tyres),
+        P_v_tyres=nm.blocks(system.Mv, system.Cv_tyres, system.Kv_tyres),
         HG=HG,
         update=update,
     )
+
+
+def contact_load(system: CoupledSystem, k: int, lam: np.ndarray) -> np.ndarray:
+    """The generalised load (n,) of contact forces ``lam`` (N, compression +) at time index
+    ``k``: −Σ N_iᵀ λ_i on the bridge, Gᵀ λ on the vehicles."""
+    c = system.contact
+    out = np.zeros(system.n)
+    out[: system.nb] = -np.bincount(
+        c.dofs[k].ravel(), weights=(c.w[k] * lam[:, None]).ravel(), minlength=system.nb
+    )
+    out[system.nb :] = system.G.T @ lam
+    return out
 
 
 def vehicle_inverse(eff: EffectiveMatrices, work=None) -> np.ndarray:
@@ -127,7 +140,7 @@ class LagrangeOperators:
     Attributes
     ----------
     solver : vbi.bridge.protocol.BridgeSolver
-        The factor-once solver of the bridge's K̂_b = K + a0 M + a1 C.
+        The factor-once solver of the bridge's K̂_b = K + m0 M + a1 C.
     dense : bool
         Whether ``solver`` predicts by products with K̂_b⁻¹ (``predicts_by_inverse``).
     R : ndarray (n + n_w, 3n) or (n + n_w, 3 nv)
@@ -147,6 +160,11 @@ class LagrangeOperators:
         a0 M + a1 C, a2 M + a4 C, a3 M + a5 C of the bridge.
     force, keep, eye_force, load_force : ndarray
         Moving-force wheels: mask, complement, identity rows and their loads (N).
+    blend : float
+        r = αf/(1 − αf) of a generalised-α scheme (0 for plain Newmark).
+    prior : ndarray (nv + n_w, n_w)
+        r [K̂_v⁻¹ Gᵀ; −G K̂_v⁻¹ Gᵀ]: the change of the vehicles' part of the prediction and of
+        the vehicle rows per unit contact force of the previous step (zero when ``blend`` is).
     effective : EffectiveMatrices
     factorizations : int
         Of the bridge solver and the vehicles.
@@ -165,6 +183,8 @@ class LagrangeOperators:
     keep: np.ndarray
     eye_force: np.ndarray
     load_force: np.ndarray
+    blend: float
+    prior: np.ndarray
     effective: EffectiveMatrices
     factorizations: int
 
@@ -199,9 +219,10 @@ def lagrange_operators(
         R[n:, vcols] = -(G @ R[nb:n, vcols] + rho[:, None] * ((-nm.a1, -nm.a4, -nm.a5)[j] * G))
         if dense:
             R[:nb, j * n : j * n + nb] = solver.inverse @ P_b[j].toarray()
-    const[nb:n] = vinv @ system.gravity
+    const[nb:n] = vinv @ (nm.load_scale * system.gravity)
     const[n:] = -(G @ const[nb:n])
     Zg = vinv @ G.T
+    blend = nm.load_blend
     force = system.kind == CoupledSystem.FORCE
     return LagrangeOperators(
         solver=solver,
@@ -217,6 +238,8 @@ def lagrange_operators(
         keep=(~force).astype(float)[:, None],
         eye_force=np.diag(force.astype(float)),
         load_force=np.where(force, system.fixed_load, 0.0),
+        blend=blend,
+        prior=blend * np.vstack([Zg, -(G @ Zg)]),
         effective=eff,
         factorizations=solver.factorizations + vfact,
     )

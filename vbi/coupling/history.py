@@ -127,6 +127,17 @@ def contact_points(
     return s, sd
 
 
+def _unblend(mu: np.ndarray, start: np.ndarray, blend: float) -> np.ndarray:
+    """λ (n_t, m) with λ_0 = ``start`` and λ_k = μ_k − r λ_{k−1} for k ≥ 1 (one IIR filter)."""
+    from scipy.signal import lfilter
+
+    out = np.empty_like(mu)
+    out[0] = start
+    if len(mu) > 1:
+        out[1:] = lfilter([1.0], [1.0, blend], mu[1:], axis=0, zi=-blend * start[None, :])[0]
+    return out
+
+
 class VehiclesAlone:
     """Every vehicle on its grounded tyres, marched alone over prescribed contact points.
 
@@ -144,13 +155,15 @@ class VehiclesAlone:
         self.solves = 0
 
     def march(
-        self, start: np.ndarray, s: np.ndarray, sd: np.ndarray
+        self, start: np.ndarray, s: np.ndarray, sd: np.ndarray, lam0: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle states (n_t, 3, nv) and contact forces (n_t, n_wheels; N, compression +).
 
         ``start`` is the vehicles' state at t₀ (3, nv); ``s``, ``sd`` from :func:`contact_points`.
         Row 0 of the forces is the tyre law at the start state (rigid contacts: 0); callers
         replace it by the initial forces of :func:`~vbi.coupling.initial.initial_state`.
+        With a generalised-α scheme the rigid contacts' forces need those, ``lam0``: the
+        constraint gives μ_k = λ_k + r λ_{k−1}, from which λ_k follows step by step.
         """
         sy = self.system
         nv = sy.nv
@@ -163,6 +176,9 @@ class VehiclesAlone:
         if nv == 0:
             return np.zeros((len(s), 3, 0)), lam
         rhs = np.concatenate([sy.gravity + (kt * s + ct * sd) @ sy.G, s[:, rigid]], axis=1)
+        blend = sy.newmark.load_blend
+        if blend:  # generalised-α: each step's loads are f_k + r f_{k−1}
+            rhs[1:, :nv] += blend * rhs[:-1, :nv]
         inp = rhs @ self.kkt_inverse.T
         R = self.R[:nv]
         state = newmark_march(R, inp[:, :nv], start, sy.newmark)
@@ -171,6 +187,9 @@ class VehiclesAlone:
         if rigid.any():
             flat = state[:-1].reshape(len(s) - 1, -1)
             lam[1:, rigid] = flat @ self.R[nv:].T + inp[1:, nv:]
+            if blend:  # λ_k = μ_k − r λ_{k−1} from the start forces
+                start_rigid = np.zeros(int(rigid.sum())) if lam0 is None else lam0[rigid]
+                lam[:, rigid] = _unblend(lam[:, rigid], start_rigid, blend)
         return state, lam
 
 
@@ -208,6 +227,9 @@ class BridgeAlone:
         loads = np.zeros((n_t, self.system.nb))
         k = np.broadcast_to(np.arange(n_t)[:, None, None], c.dofs.shape)
         np.add.at(loads, (k, c.dofs), -c.w * lam[:, :, None])
+        blend = self.system.newmark.load_blend
+        if blend:  # generalised-α: each step's loads are f_k + r f_{k−1}
+            loads[1:] += blend * loads[:-1]
         forced = np.asarray(self.solver.solve(np.asfortranarray(loads.T))).T
         free = self._free if self.R is None else self.R
         return newmark_march(free, forced, start, self.system.newmark)
@@ -254,13 +276,13 @@ class HistoryMethod(CouplingMethod):
         vehicles = self.track(VehiclesAlone(system, eff))
         bridge = BridgeAlone(system, eff)
         self.track(bridge.solver)
-        z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None))
+        z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None), lam0)
         lam[0] = lam0
         omega, res_old, converged = self.opts["relaxation"], None, False
         sweeps, change = 0, float("nan")
         for sweeps in range(1, max_iterations + 1):  # noqa: B007  (used after the loop)
             u = bridge.march(start[:, :nb], lam)
-            z, new = vehicles.march(start[:, nb:], *contact_points(system, u[:, 0], u[:, 1]))
+            z, new = vehicles.march(start[:, nb:], *contact_points(system, u[:, 0], u[:, 1]), lam0)
             new[0] = lam0
             res = new - lam
             change = float(np.abs(res).max(initial=0.0))

@@ -23,7 +23,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from vbi.coupling.effective import effective_matrices, vehicle_inverse, vehicle_kkt_inverse
+from vbi.coupling.effective import (
+    contact_load,
+    effective_matrices,
+    vehicle_inverse,
+    vehicle_kkt_inverse,
+)
 from vbi.coupling.errors import CouplingDidNotConverge
 from vbi.coupling.method import CouplingMethod, Option
 from vbi.coupling.system import CoupledSystem
@@ -51,6 +56,15 @@ ITERATION_OPTIONS = (
     Option("relaxation", 1.0, _positive),
     Option("on_nonconvergence", "fail", _fail_or_warn),
 )
+
+
+def _contact_points(c, k: int, u: np.ndarray, ud: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """s = N u + r (m) and ṡ = N u̇ + ẋ N' u + ṙ (m/s) under the wheels at time index k."""
+    d, w = c.dofs[k], c.w[k]
+    under = u[d]
+    s = (w * under).sum(1) + c.road[k]
+    sd = (w * ud[d]).sum(1) + c.velocity[k] * (c.dw[k] * under).sum(1) + c.road_rate[k]
+    return s, sd
 
 
 class IterativeMethod(CouplingMethod):
@@ -92,16 +106,18 @@ class IterativeMethod(CouplingMethod):
         ct = np.where(tyre, system.ct, 0.0)
         Gt_kt = G.T * kt  # (nv, n_w)
         Gt_ct = G.T * ct
+        Gr_t = G[rigid].T
         a0, a1 = nm.a0, nm.a1
         HG = eff.HG
         state, lam_hist = self.state, self.contact_force
         iterations = np.zeros(n_t - 1, dtype=int)
         unilateral = self.opts["contact"] == "unilateral" and bool((~force).any()) and nv > 0
         self.stats["contact"] = self.opts["contact"]
+        blend = nm.load_blend  # generalised-α: previous loads enter times r (0 for Newmark)
         if unilateral:  # the vehicles' Lagrange step (see the module docstring)
             vinv = vehicle_inverse(eff, self.work)
             Rv = vinv @ np.hstack(eff.P_v)
-            zg = vinv @ system.gravity
+            zg = vinv @ (nm.load_scale * system.gravity)
             Zg = vinv @ G.T
             S = np.diag(system.compliance()) + G @ Zg
             S[force] = 0.0
@@ -124,6 +140,12 @@ class IterativeMethod(CouplingMethod):
                 + P_v[1] @ prev[1, nb:]
                 + P_v[2] @ prev[2, nb:]
             )
+            if blend:  # the previous step's loads: on the bridge −Nᵀλ, on the vehicles their
+                # grounded tyres' ends (and the rigid contacts' multipliers) — times r
+                lam_prev = lam_hist[k - 1]
+                ub += blend * solver.solve(contact_load(system, k - 1, lam_prev)[:nb])
+                s0, sd0 = _contact_points(c, k - 1, prev[0, :nb], prev[1, :nb])
+                fv += blend * (system.gravity + Gt_kt @ s0 + Gt_ct @ sd0 + Gr_t @ lam_prev[rigid])
             d, w, dw = c.dofs[k], c.w[k], c.dw[k]
             xdot, r, rd = c.velocity[k], c.road[k], c.road_rate[k]
             lam = 2 * lam_hist[k - 1] - lam_hist[k - 2] if k >= 2 else lam_hist[k - 1].copy()
@@ -132,6 +154,8 @@ class IterativeMethod(CouplingMethod):
             res_old = None
             if unilateral:
                 zbar = Rv @ prev[:, nb:].ravel() + zg
+                if blend:
+                    zbar += blend * (Zg @ lam_hist[k - 1])
                 base = -(G @ zbar) - rho * (G @ hg[0][nb:])
             it = 0
             for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)

@@ -39,8 +39,11 @@ _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
 
 
-def _march_forces(state, lam_hist, c, solver, R, P_b, update, loads, step_done) -> None:
-    """The loop for prescribed contact forces (moving forces): no small system to solve."""
+def _march_forces(state, lam_hist, c, solver, R, P_b, update, loads, step_done, blend=0.0) -> None:
+    """The loop for prescribed contact forces (moving forces): no small system to solve.
+
+    ``blend`` = r = αf/(1 − αf) of a generalised-α scheme: the previous step's forces at
+    their positions are a known load, weighted by r."""
     n_t, n_w = lam_hist.shape
     nb = state.shape[2]
     dense = solver.predicts_by_inverse
@@ -58,9 +61,13 @@ def _march_forces(state, lam_hist, c, solver, R, P_b, update, loads, step_done) 
             if dense:
                 np.matmul(R[:nb], prev.reshape(-1), out=q1)
                 q1 -= solver.inverse[:, dflat_all[k]] @ f_all[k - lo]
+                if blend:
+                    q1 -= blend * (solver.inverse @ _nodal(c, k - 1, lam_hist[k - 1], nb))
             else:
                 fb = np.zeros(nb)
                 np.add.at(fb, dflat_all[k], -f_all[k - lo])
+                if blend:
+                    fb -= blend * _nodal(c, k - 1, lam_hist[k - 1], nb)
                 q1[:] = solver.solve(P_b[0] @ prev[0] + P_b[1] @ prev[1] + P_b[2] @ prev[2] + fb)
             np.matmul(update, rows[3 * k - 3 : 3 * k + 1], out=new[1:])
             step_done(k)
@@ -120,6 +127,29 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     return np.linalg.inv(S), response
 
 
+def _nodal(c, k: int, lam, nb: int) -> np.ndarray:
+    """Σ N_iᵀ λ_i (nb,): contact forces ``lam`` (N) at the wheels' positions of time index k."""
+    return np.bincount(c.dofs[k].ravel(), weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
+
+
+def _previous_forces(pred, k, j, lam, c, solver, response, prior) -> None:
+    """Add to the prediction [q̄, V] of step k the response to the previous step's contact
+    forces ``lam`` at their positions, weighted by r = αf/(1 − αf) (generalised-α only).
+
+    ``prior`` (nv + n_w, n_w) gives the vehicles' part and the vehicle rows; the bridge's part
+    −r K̂_b⁻¹ Σ N_iᵀ λ_i of a dense bridge comes from the previous step's responses when they
+    are in this chunk (else from K̂_b⁻¹); the banded loop folds it into its solve instead.
+    """
+    nb = solver.n
+    pred[nb:] += prior[1] @ lam
+    if not solver.predicts_by_inverse:
+        return
+    if j > 0:
+        pred[:nb] -= prior[0] * (lam @ response[j - 1][:, :nb])
+    else:
+        pred[:nb] -= prior[0] * (solver.inverse @ _nodal(c, k - 1, lam, nb))
+
+
 def _march_loop(
     state,
     lam_hist,
@@ -138,6 +168,7 @@ def _march_loop(
     forces,
     step_done,
     free=None,
+    prior=None,
 ) -> None:
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
 
@@ -154,7 +185,11 @@ def _march_loop(
     themselves do not look at the signs while every wheel is on the road: a chunk is marched
     as in bilateral contact and its forces checked at once; from its first tension (rare) it
     is marched again with the check at every step, until every wheel has landed.
+
+    ``prior`` = (r, r [K̂_v⁻¹ Gᵀ; −G K̂_v⁻¹ Gᵀ]) for a generalised-α scheme (None for plain
+    Newmark): the previous step's contact forces enter the prediction as a known load.
     """
+    blend = prior[0] if prior is not None else 0.0
     n_t, n_w = lam_hist.shape
     unilateral = free is not None and bool(free.any())
     active = np.ones(n_w, dtype=bool)
@@ -199,8 +234,13 @@ def _march_loop(
                     np.matmul(R, prev, out=pred)
                 else:
                     np.matmul(R, state[k - 1][:, nb:].ravel(), out=pred)
-                    qbar[:nb] = solve(P_cat @ state[k - 1][:, :nb].ravel())
+                    fb = P_cat @ state[k - 1][:, :nb].ravel()
+                    if blend:
+                        fb -= blend * _nodal(c, k - 1, lam_hist[k - 1], nb)
+                    qbar[:nb] = solve(fb)
                 pred += const_k[j]
+                if blend:  # generalised-α: the previous contact forces are a known load
+                    _previous_forces(pred, k, j, lam_hist[k - 1], c, solver, response, prior)
                 gathered[:m4] = qbar[d[j]]
                 gathered[m4:] = prev[d3[j]]
                 gathered *= coeff[j]
@@ -257,7 +297,9 @@ class LagrangeMethod(CouplingMethod):
         state, lam_hist = self.state, self.contact_force
         if bool(ops.force.all()):  # moving forces only: the multipliers are known
             update, loads = ops.effective.update, ops.load_force
-            _march_forces(state, lam_hist, c, solver, ops.R, ops.P_b, update, loads, self.step_done)
+            _march_forces(
+                state, lam_hist, c, solver, ops.R, ops.P_b, update, loads, self.step_done, ops.blend
+            )
             return
         e = system.road_term()
         bw = c.w + (ops.rho[None, :] * c.velocity)[:, :, None] * c.dw  # (n_t, n_w, width)
@@ -282,4 +324,5 @@ class LagrangeMethod(CouplingMethod):
             free=(system.kind != CoupledSystem.FORCE)
             if self.opts["contact"] == "unilateral"
             else None,
+            prior=(ops.blend, ops.prior) if ops.blend else None,
         )

@@ -58,6 +58,8 @@ def system_fingerprint(system: CoupledSystem) -> str:
     h = hashlib.blake2b(digest_size=16)
     nm = system.newmark
     h.update(np.array([nm.dt, nm.gamma, nm.beta], float).tobytes())
+    if nm.blended:  # (plain Newmark keeps its digests)
+        h.update(np.array([nm.alpha_m, nm.alpha_f], float).tobytes())
     solver = system.effective_solver  # the model's strategy: one kind of bridge per group
     h.update(getattr(solver, "__qualname__", type(solver).__qualname__).encode())
     for m in (system.Mb, system.Cb, system.Kb):
@@ -111,6 +113,8 @@ class _Shared:
         self.keep = ops.keep[:, 0]
         self.eye_force = ops.eye_force
         self.load_force = ops.load_force
+        self.blend = ops.blend
+        self.priorT = np.ascontiguousarray(ops.prior.T)  # (n_w, nv + n_w)
         self.factorizations = self.work.factorizations
 
 
@@ -265,8 +269,8 @@ def march_lockstep(
         with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
             for k in range(lo, hi):
                 j = k - lo
-                if k > 0:
-                    step(cur, lam, *(a[j] for a in data))
+                if k > 0 or sh.blend:  # (generalised-α: step 0 only records its loads)
+                    step(cur, lam, *(a[j] for a in data), advance=k > 0)
                 buf_q[j] = cur
                 buf_f[j] = lam
         _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f)
@@ -327,9 +331,19 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
     active = np.ones((B, n_w), dtype=bool)
     airborne = np.zeros(B, dtype=bool)
 
-    def step(cur, lam, ix, ih, iload, w, bw, rw, e, s_inv) -> None:
+    blend, priorT = sh.blend, sh.priorT
+    last = np.zeros((B, nb))  # K̂⁻¹ Σ Nᵀλ of the previous step (generalised-α)
+
+    def step(cur, lam, ix, ih, iload, w, bw, rw, e, s_inv, advance=True) -> None:
+        if not advance:  # the start: only the loads of the initial forces
+            f = np.bincount(iload.ravel(), (lam[:, :, None] * w).ravel(), size).reshape(loads)
+            last[:] = f @ inverse
+            return
         x = cur.reshape(flat) @ RT  # (B, n + n_w): q̄ and the vehicle rows
         x += const
+        if blend:  # the previous step's contact forces, at their positions, times r
+            x[:, :nb] -= blend * last
+            x[:, nb:] += lam @ priorT
         hg = HG @ cur  # (B, 2, n): known parts of q̇₁, q̈₁
         rhs = np.einsum("bwk,bwk->bw", bw, x.take(ix))
         rhs += np.einsum("bwk,bwk->bw", rw, hg.take(ih))
@@ -346,7 +360,8 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
                     airborne[b] = not active[b].all()
         f = np.bincount(iload.ravel(), (lam[:, :, None] * w).ravel(), size).reshape(loads)
         q1 = cur[:, 0]
-        np.subtract(x[:, :nb], f @ inverse, out=q1[:, :nb])  # K̂⁻¹ symmetric
+        np.matmul(f, inverse, out=last)  # K̂⁻¹ symmetric
+        np.subtract(x[:, :nb], last, out=q1[:, :nb])
         np.add(x[:, nb:n], lam @ ZgT, out=q1[:, nb:])
         np.multiply(q1, a1, out=cur[:, 1])  # q̇₁ = a1 q₁ + h
         cur[:, 1] += hg[:, 0]

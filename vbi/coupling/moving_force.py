@@ -43,7 +43,7 @@ class MovingForceMethod(CouplingMethod):
         vehicles = self.track(VehiclesAlone(system, eff))
         bridge = BridgeAlone(system, eff)
         self.track(bridge.solver)
-        z, lam = vehicles.march(self.start[:, nb:], *contact_points(system, None, None))
+        z, lam = vehicles.march(self.start[:, nb:], *contact_points(system, None, None), self.lam0)
         lam[0] = self.lam0
         free = system.kind != CoupledSystem.FORCE
         self.stats["contact"] = self.opts["contact"]
@@ -95,8 +95,9 @@ def vehicles_on_road(
     H = np.linalg.inv(S)
     e = system.road_term()
     R = vinv @ np.hstack(eff.P_v)  # (nv, 3 nv)
-    zg = vinv @ system.gravity
+    zg = vinv @ (nm.load_scale * system.gravity)
     Zg = vinv @ G.T
+    rZg = nm.load_blend * Zg  # generalised-α: the previous forces, times r (0 for Newmark)
     HG = eff.HG
     z = np.empty((n_t, 3, nv))
     lam = np.empty((n_t, n_w))
@@ -106,6 +107,8 @@ def vehicles_on_road(
         prev = z[k - 1]
         hg = HG @ prev
         zbar = R @ prev.reshape(-1) + zg
+        if nm.blended:
+            zbar += rZg @ lam[k - 1]
         rhs = np.where(force, system.fixed_load, -(G @ zbar) - rho * (G @ hg[0]) + e[k])
         lam[k], active = active_set_solve(H, rhs, free, active)
         z1 = zbar + Zg @ lam[k]
