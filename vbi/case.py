@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
 from vbi.config import (
     Document,
@@ -114,7 +114,10 @@ class SolverSpec(Spec):
 
     coupling: str = "lagrange"
     dt: Positive("s") | None = None
-    newmark: str | NewmarkSpec = "average-acceleration"
+    newmark: Annotated[
+        Annotated[str, Tag("preset")] | Annotated[NewmarkSpec, Tag("mapping")],
+        Discriminator(lambda v: "mapping" if isinstance(v, dict | NewmarkSpec) else "preset"),
+    ] = "average-acceleration"
     tolerance: Positive() = 1e-8
     max_iterations: PositiveInt = 100
     relaxation: Positive() = 1.0
