@@ -189,6 +189,8 @@ def test_second_order_on_a_damped_forced_oscillator(name):
 # --- on a crossing -------------------------------------------------------------------------
 
 TRUCK = [{"model": "5-axle-articulated", "speed": 25.0, "start": -10.0}]
+#: ss-25m with 3 % damping and a coarser mesh (the coupled method factors every step)
+DAMPED = dict(SS25, elements_per_span=16, damping={"ratio": 0.03})
 ISO_B = {"profile": "iso8608", "class": "B", "seed": 11}
 
 
@@ -201,10 +203,7 @@ def crossing(request):
     newmark = {"generalized-alpha": "generalized-alpha", "hht-alpha": {"scheme": "hht-alpha",
                "alpha": 0.2}}[request.param]  # fmt: skip
     case = make_case(
-        bridge=dict(SS25, damping={"ratio": 0.03}),
-        vehicles=TRUCK,
-        road=ISO_B,
-        solver={"dt": 2e-3, "newmark": newmark},
+        bridge=DAMPED, vehicles=TRUCK, road=ISO_B, solver={"dt": 5e-3, "newmark": newmark}
     )
     prep = prepare(case)
     return prep, march(prep.system, "lagrange")
@@ -214,7 +213,7 @@ def test_lagrange_factors_once_with_the_alpha_schemes(crossing):
     prep, ref = crossing
     assert prep.system.newmark.blended
     assert ref.factorizations == 2  # bridge and vehicles, whatever the number of steps
-    assert len(ref.t) > 500
+    assert len(ref.t) > 300
 
 
 def test_the_coupling_methods_agree_with_the_alpha_schemes(crossing):
@@ -224,7 +223,7 @@ def test_the_coupling_methods_agree_with_the_alpha_schemes(crossing):
     coupled = march(prep.system, "coupled")
     assert rel_diff(coupled.q, ref.q) < 1e-9
     assert rel_diff(coupled.contact_force, ref.contact_force) < 1e-9
-    for tol in (1e-10, 1e-6):  # the iterative methods: 10 x their tolerance (as for Newmark)
+    for tol in (1e-10, 1e-6):  # the iterative method: 10 x its tolerance (as for Newmark)
         res = march(prep.system, "iterative", tolerance=tol)
         assert rel_diff(res.q, ref.q) < 10 * tol
         assert rel_diff(res.contact_force, ref.contact_force) < 10 * tol
@@ -232,9 +231,7 @@ def test_the_coupling_methods_agree_with_the_alpha_schemes(crossing):
     history = march(prep.system, "iterative-history", tolerance=1e-11, contact="bilateral")
     assert rel_diff(history.q, bilateral.q) < 1e-9
     # the scheme damps: the result differs from average acceleration at this Δt, but little
-    plain = make_case(
-        bridge=dict(SS25, damping={"ratio": 0.03}), vehicles=TRUCK, road=ISO_B, solver={"dt": 2e-3}
-    )
+    plain = make_case(bridge=DAMPED, vehicles=TRUCK, road=ISO_B, solver={"dt": 5e-3})
     avg = march(prepare(plain).system, "lagrange")
     assert 1e-6 < rel_diff(ref.q[:, : prep.system.nb], avg.q[:, : prep.system.nb]) < 0.05
 
@@ -264,7 +261,8 @@ def test_every_method_is_exact_for_prescribed_moving_forces_with_an_alpha_scheme
             {"model": moving_force(1e5), "speed": 20.0, "start": 0.0},
             {"model": moving_force(5e4), "speed": 15.0, "start": 25.0, "direction": -1},
         ],
-        solver={"dt": 4e-3, "newmark": {"scheme": "hht-alpha", "alpha": 0.1}},
+        bridge=dict(SS25, elements_per_span=10),
+        solver={"dt": 5e-3, "newmark": {"scheme": "hht-alpha", "alpha": 0.1}},
     )
     prep = prepare(case)
     ref = march(prep.system, "lagrange")
@@ -277,7 +275,8 @@ def test_a_moving_mass_keeps_its_force_on_the_rigid_road_with_an_alpha_scheme():
     is the weight on a smooth rigid road, and the Lagrange and iterative methods agree."""
     case = make_case(
         vehicles=[{"model": {"kind": "moving-mass", "mass": 5750.0}, "speed": 20.0, "start": -2}],
-        solver={"dt": 2e-3, "newmark": "generalized-alpha"},
+        bridge=dict(SS25, elements_per_span=16),
+        solver={"dt": 3e-3, "newmark": "generalized-alpha"},
     )
     prep = prepare(case)
     road = march(prep.system, "moving-force")
