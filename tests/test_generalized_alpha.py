@@ -118,6 +118,21 @@ def test_spectral_radius_tends_to_rho_inf_and_never_exceeds_one(name):
     assert (np.diff(rho) <= 1e-9).all()
 
 
+@pytest.mark.parametrize("name", SCHEMES)
+def test_the_low_modes_are_damped_at_third_order(name):
+    """The algorithmic damping ratio ξ̄ = −ln|λ| / arg λ of the principal roots grows as Ω³ at
+    low Ω (Chung & Hulbert 1993): halving Ω divides it by 8; average acceleration has none."""
+    p = SCHEMES[name]
+
+    def xi(big_omega):
+        lam = np.linalg.eigvals(vbi_amplification(p, big_omega, 1.0))
+        lam = lam[np.abs(lam.imag) > 0][0]
+        return -np.log(abs(lam)) / abs(np.angle(lam))
+
+    assert xi(0.04) / xi(0.02) == pytest.approx(8.0, rel=0.02)
+    assert 0.0 < xi(0.1) < 1e-3  # under 0.1 % of critical at 60 steps per period
+
+
 def test_hht_rho_inf_is_its_closed_form_and_rho_inf_one_is_undamped():
     for alpha in (0.0, 0.05, 0.1, 0.2, 1.0 / 3.0):
         p = hht_alpha(alpha)
@@ -131,6 +146,9 @@ def test_hht_rho_inf_is_its_closed_form_and_rho_inf_one_is_undamped():
             assert spectral_radius(vbi_amplification(p, big_omega, 1.0)) == pytest.approx(
                 1.0, abs=1e-9
             )
+    # Chung–Hulbert at ρ∞ = ½ has αm = 0: it is HHT with α = ⅓
+    assert generalized_alpha(0.5).alpha_m == pytest.approx(0.0, abs=1e-15)
+    assert generalized_alpha(0.5).alpha_f == pytest.approx(1.0 / 3.0)
     # Chung–Hulbert's parameters: γ = ½ − αm + αf, β = ¼ (1 − αm + αf)²
     for rho in (0.0, 0.5, 0.8, 1.0):
         p = generalized_alpha(rho)
