@@ -108,8 +108,9 @@ class SolverSpec(Spec):
     """How the crossing is marched in time.
 
     ``coupling`` names a method of :data:`vbi.coupling.METHODS` and ``newmark`` a preset of
-    :data:`vbi.integrate.NEWMARK_PRESETS` (or gives gamma and beta); those names are checked
-    above the models, by :func:`vbi.prepare.solver_problems`.
+    :data:`vbi.integrate.NEWMARK_PRESETS` (``average-acceleration``, ``linear-acceleration``,
+    ``generalized-alpha``, ``hht-alpha``) or is a :class:`NewmarkSpec` mapping; those names
+    are checked above the models, by :func:`vbi.prepare.solver_problems`.
     """
 
     coupling: str = "lagrange"
