@@ -14,7 +14,8 @@ rounded down to 1, 2 or 5 × 10ᵏ s. A given Δt coarser than ``1 / (10 f_v)`` 
 the wheel-hop response and the contact forces would then be distorted.
 
 Stability. Average acceleration (and every Newmark pair with 2β ≥ γ ≥ ½) is unconditionally
-stable. A conditionally stable pair (γ ≥ ½, 2β < γ; linear acceleration is one) is stable for
+stable, and so are generalised-α and HHT-α (:mod:`vbi.integrate`). A conditionally stable
+pair (γ ≥ ½, 2β < γ; linear acceleration is one) is stable for
 undamped linear systems while ω_max Δt ≤ Ω_crit = 1 / √(γ/2 − β) (Hughes 1987, §9.1; damping
 only raises the limit), where ω_max is the highest natural frequency of the coupled system.
 :func:`stability_limit` bounds it by the larger of the bridge's highest mode and the vehicles'

@@ -8,7 +8,9 @@ into the bridge and vehicle equations gives one system with time-dependent matri
 
 that this method re-assembles and re-factors (sparse LU) at every step. It is algebraically
 the Lagrange method's model, so both agree to solver precision: the cross-check of the
-Lagrange implementation, and the baseline of the speed benchmark. Rigid contacts (moving
+Lagrange implementation, and the baseline of the speed benchmark. With a generalised-α
+scheme the previous step's forces (its tyres' as the contact forces λ₀ it computed) enter times
+r = αf/(1 − αf), as in every method. Rigid contacts (moving
 masses) have no tyre law to substitute and are not supported here.
 """
 

@@ -19,6 +19,12 @@ number of steps. Because the wheels' positions are prescribed, the matrices of t
 systems (and, for a dense K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
 in vectorised chunks before the loop reaches them; inside the loop each step is a handful of
 gathers and small products (``benchmarks/crossing.py``).
+
+With a generalised-α scheme (:mod:`vbi.integrate`) the same algebra holds with the scheme's
+K̂ and predictor blocks, and the contact forces enter equilibrium blended,
+(1 − αf) λ₁ + αf λ₀: divided by (1 − αf), the small system keeps its matrix, and the previous
+step's forces at their previous positions, times r = αf/(1 − αf), are a known load in q̄
+(:func:`_previous_forces`). Still two factorisations.
 """
 
 from __future__ import annotations
