@@ -25,7 +25,7 @@ validation, so their errors read like errors in the file.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
@@ -117,7 +117,7 @@ class SolverSpec(Spec):
     dt: Positive("s") | None = None
     newmark: Annotated[
         Annotated[str, Tag("preset")] | Annotated[NewmarkSpec, Tag("mapping")],
-        Discriminator(lambda v: "mapping" if isinstance(v, dict | NewmarkSpec) else "preset"),
+        Discriminator(lambda v: "mapping" if isinstance(v, Mapping | NewmarkSpec) else "preset"),
     ] = "average-acceleration"
     tolerance: Positive() = 1e-8
     max_iterations: PositiveInt = 100
