@@ -142,9 +142,10 @@ def _previous_forces(pred, k, j, lam, c, solver, response, prior) -> None:
     """Add to the prediction [q̄, V] of step k the response to the previous step's contact
     forces ``lam`` at their positions, weighted by r = αf/(1 − αf) (generalised-α only).
 
-    ``prior`` (nv + n_w, n_w) gives the vehicles' part and the vehicle rows; the bridge's part
-    −r K̂_b⁻¹ Σ N_iᵀ λ_i of a dense bridge comes from the previous step's responses when they
-    are in this chunk (else from K̂_b⁻¹); the banded loop folds it into its solve instead.
+    ``prior`` = (r, P): P (nv + n_w, n_w) gives the vehicles' part and the vehicle rows; the
+    bridge's part −r K̂_b⁻¹ Σ N_iᵀ λ_i of a dense bridge comes from the previous step's
+    responses when they are in this chunk (else from K̂_b⁻¹); the banded loop folds it into its
+    solve instead.
     """
     nb = solver.n
     pred[nb:] += prior[1] @ lam
