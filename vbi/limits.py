@@ -9,15 +9,44 @@ names the limit, the size asked for and the variable that raises it.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import re
 import stat
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
 from vbi.errors import InputError, Problem
 
-__all__ = ["LIMITS", "Limit", "check_input_file", "limit", "over_limit", "read_input_bytes"]
+__all__ = [
+    "LIMITS",
+    "Limit",
+    "check_input_file",
+    "limit",
+    "over_limit",
+    "read_input_bytes",
+    "recording_inputs",
+]
+
+#: The input files accepted by :func:`check_input_file` while :func:`recording_inputs` runs.
+_READ: contextvars.ContextVar[list[Path] | None] = contextvars.ContextVar(
+    "vbi_inputs_read", default=None
+)
+
+
+@contextlib.contextmanager
+def recording_inputs() -> Iterator[list[Path]]:
+    """Collect the input files read inside the ``with`` block (every reader of vbi checks its
+    file with :func:`check_input_file`): a list of resolved paths, in the order read, filled
+    as the block runs. A study digests them; commands refuse to overwrite them."""
+    seen: list[Path] = []
+    token = _READ.set(seen)
+    try:
+        yield seen
+    finally:
+        _READ.reset(token)
 
 
 @dataclass(frozen=True)
@@ -162,6 +191,11 @@ def check_input_file(path: str | os.PathLike, what: str = "file") -> None:
     too_big = over_limit("input_bytes", info.st_size)
     if too_big:
         raise InputError(Problem(source, (), f"{what} of {too_big}"))
+    seen = _READ.get()
+    if seen is not None:
+        resolved = p.resolve()
+        if resolved not in seen:
+            seen.append(resolved)
 
 
 def read_input_bytes(path: str | os.PathLike, what: str = "file") -> bytes:

@@ -152,8 +152,9 @@ class Journal:
                 f.write(_line(event))
         return cls(path)
 
-    def write(self, entries: Iterable[dict]) -> None:
-        """Append ``entries`` (``{"row": ...}`` or an event) and make them durable."""
+    def write(self, entries: Iterable[dict]) -> int:
+        """Append ``entries`` (``{"row": ...}`` or an event) and make them durable; the bytes
+        written."""
         if self._fd is None:
             raise ValueError("the journal is closed")
         data = b"".join(_line(e) for e in entries)
@@ -161,6 +162,7 @@ class Journal:
         while view:
             view = view[os.write(self._fd, view) :]
         os.fsync(self._fd)
+        return len(data)
 
     def close(self) -> None:
         if self._fd is not None:
@@ -174,12 +176,23 @@ class Journal:
         fsync_path(self.path.parent, directory=True)
 
 
-def header_of(digest: str, entropy: int, keep: str, numeric: dict, created: str) -> dict[str, Any]:
-    """The identity a journal and its study file share."""
-    return {
+def header_of(
+    digest: str,
+    entropy: int,
+    keep: str,
+    numeric: dict,
+    created: str,
+    inputs: dict | None = None,
+) -> dict[str, Any]:
+    """The identity a journal and its study file share (``inputs``: the SHA-256 of every
+    file the study reads, see :attr:`vbi.batch.study.Study.inputs`)."""
+    out = {
         "study_digest": digest,
         "seed": str(int(entropy)),
         "keep": keep,
         "numeric": {k: bool(v) for k, v in numeric.items()},
         "created": created,
     }
+    if inputs is not None:
+        out["inputs"] = dict(inputs)
+    return out

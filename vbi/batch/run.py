@@ -20,10 +20,11 @@ from pathlib import Path
 
 from vbi.batch.executors import check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
-from vbi.batch.store import StudyStore
+from vbi.batch.store import StudyStore, stale_files
 from vbi.batch.study import Choice, Study
 from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, run_batch
 from vbi.errors import InputError, Problem
+from vbi.io.lock import output_lock
 
 __all__ = ["StudyReport", "run_study"]
 
@@ -51,6 +52,11 @@ class StudyReport:
         Why batches were lost (worker failures).
     wall_s : float
     workers : str
+    error : str
+        Why the batch stopped before its end (a full disk, a write error); empty if it did
+        not. The runs completed before are kept (``--resume`` completes the study).
+    notes : tuple of str
+        Temporary files of other writers found beside the output and kept.
     """
 
     path: Path
@@ -63,10 +69,14 @@ class StudyReport:
     lost: tuple[str, ...]
     wall_s: float
     workers: str
+    error: str = ""
+    notes: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
-        return self.failed == 0 and self.not_computed == 0 and not self.interrupted
+        return (
+            self.failed == 0 and self.not_computed == 0 and not self.interrupted and not self.error
+        )
 
 
 def _numeric(study: Study) -> dict[str, bool]:
@@ -176,14 +186,52 @@ def run_study(
         ``on_start(pending, already_done, workers)`` once the pool is up.
     """
     out = Path(out)
-    start = time.perf_counter()
     check_scheduler(scheduler, jobs)  # before the file is created: a typo costs nothing
-    store = _open_store(study, out, resume, keep, overwrite)
+    with output_lock(out):  # one writer per study file
+        notes = tuple(stale_files(out))
+        return _run_locked(
+            study,
+            out,
+            jobs,
+            scheduler,
+            resume,
+            keep,
+            batch_size,
+            lockstep,
+            overwrite,
+            progress,
+            on_start,
+            notes,
+        )
+
+
+def _run_locked(
+    study,
+    out,
+    jobs,
+    scheduler,
+    resume,
+    keep,
+    batch_size,
+    lockstep,
+    overwrite,
+    progress,
+    on_start,
+    notes,
+) -> StudyReport:
+    start = time.perf_counter()
+    try:
+        store = _open_store(study, out, resume, keep, overwrite)
+    except OSError as exc:
+        raise InputError(
+            Problem(str(out), (), f"cannot write the study file: {exc.strerror or exc}")
+        ) from None
     before = len(store.done)
     computed = failed = 0
     lost: list[str] = []
     interrupted = False
     description = ""
+    error = ""
     try:
         pending = [i for i in range(study.n_runs) if i not in store.done]
         with open_pool(scheduler, jobs) as pool:
@@ -239,6 +287,8 @@ def run_study(
                 fill()
     except KeyboardInterrupt:
         interrupted = True
+    except OSError as exc:  # the store could not write (a full disk): the journal has the rest
+        error = f"{exc.filename or out}: cannot write: {exc.strerror or exc}"
     finally:
         store.close()
     return StudyReport(
@@ -252,4 +302,6 @@ def run_study(
         tuple(dict.fromkeys(lost)),
         time.perf_counter() - start,
         description,
+        error,
+        notes,
     )

@@ -17,6 +17,7 @@ import h5py
 import numpy as np
 
 from vbi.errors import InputError, Problem
+from vbi.io.h5util import read_checked
 
 __all__ = ["PERCENTILES", "QUANTITIES", "StudyTable", "daf_statistics", "read_table"]
 
@@ -88,35 +89,39 @@ def read_table(path: str | os.PathLike) -> StudyTable:
             raise InputError(Problem(str(path), (), "not a study results file"))
         if "runs" not in f or "parameters" not in f.attrs:
             raise InputError(Problem(str(path), (), "incomplete study file (no run table)"))
-        runs = f["runs"]
-        rows = int(runs.attrs["rows"])
-        index = runs["index"][:rows]
-        order = np.argsort(index, kind="stable")
-        values = {}
-        for key in json.loads(_text(f.attrs["parameters"])):
-            ds = next(d for d in runs["parameters"].values() if _text(d.attrs["key"]) == key)
-            raw = ds[:rows]
-            if _text(ds.attrs["encoding"]) == "number":
-                values[key] = [float(v) for v in raw[order]]
-            else:
-                values[key] = [json.loads(_text(v)) for v in raw[order]]
-        sensors = {
-            _text(g.attrs["name"]): {c: g[c][:rows][order] for c in g}
-            for g in runs["sensors"].values()
-        }
-        return StudyTable(
-            _text(f.attrs["study_name"]),
-            int(f.attrs["n_runs"]),
-            json.loads(_text(f.attrs["grid_keys"])),
-            json.loads(_text(f.attrs["parameters"])),
-            index[order],
-            runs["status"][:rows][order],
-            [_text(e) for e in runs["error"][:rows][order]],
-            values,
-            sensors,
-            runs["wall_s"][:rows][order],
-            runs["steps"][:rows][order],
-        )
+        with read_checked(path):
+            return _table(f)
+
+
+def _table(f: h5py.File) -> StudyTable:
+    runs = f["runs"]
+    rows = int(runs.attrs["rows"])
+    index = runs["index"][:rows]
+    order = np.argsort(index, kind="stable")
+    values = {}
+    for key in json.loads(_text(f.attrs["parameters"])):
+        ds = next(d for d in runs["parameters"].values() if _text(d.attrs["key"]) == key)
+        raw = ds[:rows]
+        if _text(ds.attrs["encoding"]) == "number":
+            values[key] = [float(v) for v in raw[order]]
+        else:
+            values[key] = [json.loads(_text(v)) for v in raw[order]]
+    sensors = {
+        _text(g.attrs["name"]): {c: g[c][:rows][order] for c in g} for g in runs["sensors"].values()
+    }
+    return StudyTable(
+        _text(f.attrs["study_name"]),
+        int(f.attrs["n_runs"]),
+        json.loads(_text(f.attrs["grid_keys"])),
+        json.loads(_text(f.attrs["parameters"])),
+        index[order],
+        runs["status"][:rows][order],
+        [_text(e) for e in runs["error"][:rows][order]],
+        values,
+        sensors,
+        runs["wall_s"][:rows][order],
+        runs["steps"][:rows][order],
+    )
 
 
 def _describe(x: np.ndarray) -> dict[str, float]:

@@ -43,7 +43,6 @@ study is complete and closed cleanly the journal is deleted: a finished study is
 from __future__ import annotations
 
 import base64
-import contextlib
 import datetime as _dt
 import io
 import json
@@ -58,7 +57,13 @@ import numpy as np
 from vbi.batch.journal import Journal, JournalScan, header_of, journal_path, read_rows, scan
 from vbi.batch.worker import Outcome
 from vbi.errors import InputError, Problem
-from vbi.io.atomic import atomic_path, fsync_path
+from vbi.io.atomic import (
+    InterruptGuard,
+    atomic_path,
+    ensure_space,
+    fsync_path,
+    stale_temporaries,
+)
 from vbi.io.h5util import dataset, stamp, string_dataset, to_json
 
 __all__ = [
@@ -137,6 +142,8 @@ def _text(value: Any) -> str:
 def _column(group: h5py.Group, name: str, dtype: Any, units: str, description: str, rows: int):
     kind = h5py.string_dtype("utf-8") if dtype == "str" else dtype
     fill = {"fillvalue": np.nan} if dtype is np.float64 else {}
+    if dtype != "str":  # a checksum per chunk (HDF5 filters no variable-length data)
+        fill["fletcher32"] = True
     ds = group.create_dataset(
         name, shape=(rows,), maxshape=(None,), chunks=(1024,), dtype=kind, **fill
     )
@@ -165,6 +172,7 @@ def _write_empty(target: Path, study, keep: str, entropy: int, numeric: dict, cr
         a["keep"] = keep
         a["parameters"] = json.dumps(study.parameters)
         a["grid_keys"] = json.dumps(study.grid_keys)
+        a["inputs"] = json.dumps(study.inputs)
         string_dataset(f, "study", dump_yaml(study.document.data), description="the study")
         string_dataset(f, "study_normalised", to_json(study.normalised), description="hashed form")
         runs = f.create_group("runs")
@@ -208,6 +216,7 @@ class StudyStore:
         self.rows = int(file["runs"].attrs["rows"])
         self.done: set[int] = set(file["runs/index"][: self.rows].tolist())
         self._dirty = False  # an HDF5 write begun and not finished
+        self._clean_histories = True  # stale temporaries in the histories folder not yet removed
 
     # ------------------------------------------------------------------ opening
 
@@ -215,7 +224,8 @@ class StudyStore:
     def create(cls, path: Path, study, keep: str, entropy: int, numeric: dict) -> StudyStore:
         """A new study file at ``path`` and its journal (both replaced atomically)."""
         created = _now()
-        header = header_of(study.digest, entropy, keep, numeric, created)
+        header = header_of(study.digest, entropy, keep, numeric, created, study.inputs)
+        ensure_space(path.parent, 0, path)
         with atomic_path(path) as tmp:
             _write_empty(tmp, study, keep, entropy, numeric, created)
             # the journal first: a kill before the rename leaves a journal of no rows
@@ -231,7 +241,6 @@ class StudyStore:
         """
         if not path.is_file():
             raise InputError(Problem(str(path), (), "file not found"))
-        _remove_stale_temporaries(path)
         jpath = journal_path(path)
         journal = scan(jpath)
         try:
@@ -249,6 +258,7 @@ class StudyStore:
                 return cls._journal_rows(path, attrs)
         else:
             _check_journal_identity(path, study, keep, journal.header)
+        ensure_space(path.parent, 2 * jpath.stat().st_size, path)
         _rebuild(path, study, journal)
         return cls(path, _open(path, "r+"), Journal(jpath))
 
@@ -278,6 +288,7 @@ class StudyStore:
                 _text(attrs["keep"]),
                 numeric,
                 _text(attrs.get("created", "")),
+                json.loads(_text(attrs.get("inputs", "{}"))),
             )
             journal = Journal.create(journal_path(path), header, _read_back(f, rows))
         return cls._reopen(path, journal, rows)
@@ -291,11 +302,16 @@ class StudyStore:
         if not fresh:
             return
         records = [self._record(o, values[o.index]) for o in fresh]
-        self.journal.write({"row": _encode(r)} for r in records)
-        self._dirty = True
-        self.rows = _write_rows(self.file, records, self.rows, self.keep)
-        self._dirty = False
-        self.done.update(o.index for o in fresh)
+        with InterruptGuard():  # Ctrl-C waits for the rows to be written, then stops the batch
+            self._dirty = True  # until the HDF5 rows are in: a failure leaves them to the journal
+            size = self.journal.write({"row": _encode(r)} for r in records)
+            # HDF5 may crash on a full disk: check first (the rows are safe in the journal)
+            ensure_space(
+                self.path.parent, 4 * size + (16 << 10) * len(_datasets(self.file)), self.path
+            )
+            self.rows = _write_rows(self.file, records, self.rows, self.keep)
+            self._dirty = False
+            self.done.update(o.index for o in fresh)
 
     def _record(self, o: Outcome, values: dict) -> dict:
         """The table row of a run (plain data; sensor histories as arrays)."""
@@ -335,6 +351,9 @@ class StudyStore:
         directory = history_dir(self.path)
         directory.mkdir(exist_ok=True)
         target = directory / f"run-{o.index}.h5"
+        if self._clean_histories:
+            stale_temporaries(target, every_name=True)
+            self._clean_histories = False
         write_results(o.results, target)
         return os.path.relpath(target, self.path.parent)
 
@@ -566,6 +585,36 @@ def _check_readable(path: Path) -> tuple[dict, int]:
     return attrs, rows
 
 
+def _check_inputs(path: Path, study, stored: dict) -> None:
+    """Refuse to resume when a file the study reads changed since ``path`` was begun."""
+    base = study.document.base_dir
+    for name, digest in stored.items():
+        now = study.inputs.get(name)
+        if now == digest:
+            continue
+        where = os.path.normpath(base / name)
+        what = "is no longer read by the study" if now is None else "changed"
+        raise InputError(
+            Problem(
+                where,
+                (),
+                f"{what} since {path} was begun (SHA-256 {digest[:12]} then, "
+                f"{(now or 'none')[:12]} now); the remaining runs would mix inputs. Restore "
+                "it, or start again with --overwrite",
+            )
+        )
+    for name in study.inputs:
+        if name not in stored:
+            raise InputError(
+                Problem(
+                    os.path.normpath(base / name),
+                    (),
+                    f"is read by the study but was not when {path} was begun; refusing to "
+                    "resume (start again with --overwrite)",
+                )
+            )
+
+
 def _check_identity(path: Path, study, keep: str | None, attrs: dict) -> None:
     if _text(attrs["study_digest"]) != study.digest:
         raise InputError(
@@ -575,6 +624,11 @@ def _check_identity(path: Path, study, keep: str | None, attrs: dict) -> None:
                 f"made from a different study (digest {_text(attrs['study_digest'])[:12]}, "
                 f"this study {study.digest[:12]}); refusing to resume into it",
             )
+        )
+    if "inputs" in attrs:  # (study files of vbi 0.1 did not record their inputs)
+        inputs = attrs["inputs"]
+        _check_inputs(
+            path, study, inputs if isinstance(inputs, dict) else json.loads(_text(inputs))
         )
     if keep is not None and keep != _text(attrs["keep"]):
         raise InputError(
@@ -615,12 +669,14 @@ def _rebuild(path: Path, study, journal: JournalScan) -> None:
                 _write_rows(f, chunk, rows, keep)
 
 
-def _remove_stale_temporaries(path: Path) -> None:
-    """Temporary files of replacements that a kill cut short (``atomic_path`` names)."""
-    for pattern in (f".{path.name}.*.tmp{path.suffix}", f".{path.name}.journal.*.tmp.journal"):
-        for tmp in path.parent.glob(pattern):
-            with contextlib.suppress(OSError):
-                tmp.unlink()
+def stale_files(path: Path) -> list[str]:
+    """Remove the temporary files that killed writers left beside the study file ``path``
+    (its own, its journal's, its run files'); one line for each one kept because its writer
+    may still run."""
+    kept = stale_temporaries(path) + stale_temporaries(journal_path(path))
+    if history_dir(path).is_dir():
+        kept += stale_temporaries(history_dir(path) / "run.h5", every_name=True)
+    return kept
 
 
 def _repair(f: h5py.File) -> None:

@@ -25,10 +25,12 @@ a failed run, recorded, not an error of the study.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import json
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -218,6 +220,10 @@ class Study:
         What defines the runs (base, grid values, draws, repeats, seed), for the hash.
     digest : str
         SHA-256 of the normalised study (hex).
+    inputs : dict
+        Every file the study reads besides the study file itself (base case, bridge, vehicle,
+        road, mode and CSV files): its path relative to the study file's directory -> the
+        SHA-256 of its content. A resume refuses a study whose inputs changed.
     """
 
     name: str
@@ -230,6 +236,7 @@ class Study:
     seed: int | None
     normalised: dict
     digest: str
+    inputs: dict[str, str] = dataclasses.field(default_factory=dict)
 
     @property
     def n_grid(self) -> int:
@@ -432,6 +439,30 @@ def _check_run_count(doc: Document, top: StudyFileSpec) -> None:
 
 def study_from(doc: Document) -> Study:
     """Validate a study document (and its base case); every problem is reported."""
+    from vbi.limits import recording_inputs
+
+    with recording_inputs() as read:
+        study = _study_from(doc)
+    return dataclasses.replace(study, inputs=input_digests(doc, read))
+
+
+def input_digests(doc: Document, paths: list[Path]) -> dict[str, str]:
+    """SHA-256 of each file in ``paths`` but the study file ``doc`` itself, keyed by its path
+    relative to the study file's directory."""
+    own = doc.path.resolve() if doc.path is not None else None
+    out = {}
+    for p in paths:
+        if p == own:
+            continue
+        try:
+            digest = hashlib.sha256(p.read_bytes()).hexdigest()
+        except OSError as exc:
+            raise InputError(Problem(str(p), (), f"cannot read: {exc.strerror}")) from None
+        out[os.path.relpath(p, doc.base_dir.resolve())] = digest
+    return out
+
+
+def _study_from(doc: Document) -> Study:
     from vbi.checks import case_from_document
 
     top = validate(StudyFileSpec, doc)

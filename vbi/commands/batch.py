@@ -143,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
         "statistics": stats,
         "failures": [{"index": i, "error": e} for i, e in failures],
         "lost": list(report.lost),
+        "error": report.error or None,
     }
     if args.json:
         print_json(summary)
@@ -171,8 +172,12 @@ def run(args: argparse.Namespace) -> int:
         if failures:
             _print_failures(failures)
         print(f"\nresults: {report.path}")
+    for note in report.notes:
+        print(f"warning: {note}", file=sys.stderr)
     for reason in report.lost:
         print(f"error: runs lost with a worker: {reason}", file=sys.stderr)
+    if report.error:
+        print(f"error: {report.error}", file=sys.stderr)
     if report.interrupted or report.not_computed:
         print(
             f"error: {report.not_computed} runs not computed"
@@ -182,4 +187,4 @@ def run(args: argparse.Namespace) -> int:
         )
     if report.interrupted:
         return 130
-    return 0 if not failures and not report.not_computed else 1
+    return 0 if not failures and not report.not_computed and not report.error else 1

@@ -4,13 +4,21 @@ Every dataset vbi writes carries a ``units`` attribute (UDUNITS spelling: ``m``,
 ``m/s^2``; ``1`` for dimensionless numbers, flags, counts and indices; empty for text) and,
 where useful, ``description`` and ``positive`` (the sign convention). Strings are HDF5
 variable-length UTF-8; nothing is pickled.
+
+Corruption is detected, not read back: every non-empty numeric array is stored chunked with
+HDF5's Fletcher-32 checksum filter (a damaged chunk fails to read), and every string dataset
+carries a ``sha256`` attribute of its text (HDF5 cannot filter variable-length data), checked
+by :func:`read_strings`. :func:`read_checked` turns either failure into one
+:class:`vbi.errors.InputError`.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from typing import Any
 
 import h5py
@@ -18,8 +26,10 @@ import numpy as np
 
 __all__ = [
     "COMPRESS_ABOVE",
+    "CorruptData",
     "dataset",
     "from_json",
+    "read_checked",
     "read_strings",
     "string_dataset",
     "to_json",
@@ -28,6 +38,10 @@ __all__ = [
 #: Arrays with more elements than this are stored chunked, shuffled and gzip-compressed
 #: (gzip is in every HDF5 build, so any tool can still read them).
 COMPRESS_ABOVE = 1 << 16
+
+
+class CorruptData(ValueError):
+    """A dataset whose stored checksum does not match its content."""
 
 
 def dataset(
@@ -56,8 +70,10 @@ def dataset(
     """
     array = np.asarray(data, dtype=dtype)
     options: dict[str, Any] = {}
+    if array.size and array.ndim:  # a checksum per chunk (scalars and empty arrays: none)
+        options = {"chunks": True, "fletcher32": True}
     if array.size > COMPRESS_ABOVE:
-        options = {"chunks": True, "compression": "gzip", "compression_opts": 4, "shuffle": True}
+        options.update(compression="gzip", compression_opts=4, shuffle=True)
     ds = group.create_dataset(name, data=array, **options)
     _attributes(ds, units, description, positive)
     for axis, scale in enumerate(dims):
@@ -83,18 +99,63 @@ def string_dataset(
     if isinstance(values, str):
         ds = group.create_dataset(name, data=values, dtype=kind)
     else:
-        ds = group.create_dataset(name, data=np.array(list(values), dtype=object), dtype=kind)
+        values = list(values)
+        ds = group.create_dataset(name, data=np.array(values, dtype=object), dtype=kind)
     _attributes(ds, "", description, None)
+    ds.attrs["sha256"] = _text_digest(values)
     if scale is not None:
         ds.make_scale(scale)
     return ds
 
 
+def _text_digest(values: str | Sequence[str]) -> str:
+    """SHA-256 (hex) of a string dataset's text: the str, or the strings joined by NUL."""
+    text = values if isinstance(values, str) else "\x00".join(values)
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
+
+
 def read_strings(ds: h5py.Dataset) -> str | tuple[str, ...]:
-    """A string dataset as a str (scalar) or a tuple of str."""
-    if ds.shape == ():
-        return ds.asstr()[()]
-    return tuple(ds.asstr()[()].tolist())
+    """A string dataset as a str (scalar) or a tuple of str.
+
+    Raises
+    ------
+    CorruptData
+        If the dataset has a ``sha256`` attribute (vbi writes one) that its text does not
+        match.
+    """
+    try:
+        out = ds.asstr()[()] if ds.shape == () else tuple(ds.asstr()[()].tolist())
+    except UnicodeDecodeError as exc:
+        raise CorruptData(f"{ds.name}: not UTF-8 text ({exc})") from None
+    stored = ds.attrs.get("sha256")
+    if stored is not None:
+        stored = stored.decode() if isinstance(stored, bytes) else str(stored)
+        if stored != _text_digest(out):
+            raise CorruptData(f"{ds.name}: its text does not match its checksum")
+    return out
+
+
+@contextlib.contextmanager
+def read_checked(path: Any) -> Iterator[None]:
+    """Turn a checksum failure (or an unreadable chunk) while reading ``path`` into one
+    :class:`~vbi.errors.InputError`: the file is damaged."""
+    from vbi.errors import InputError, Problem
+
+    try:
+        yield
+    except CorruptData as exc:
+        raise InputError(
+            Problem(str(path), (), f"damaged file: {exc}; restore it or compute it again")
+        ) from None
+    except OSError as exc:  # HDF5: a checksum, a filter or an address that fails
+        reason = str(exc).split("(")[0].strip() or type(exc).__name__
+        raise InputError(
+            Problem(
+                str(path),
+                (),
+                f"damaged file: cannot read its data ({reason}); restore it or compute it again",
+            )
+        ) from None
 
 
 def _attributes(ds: h5py.Dataset, units: str, description: str | None, positive: str | None):

@@ -13,6 +13,7 @@ This module writes; :mod:`vbi.io.reader` reads (its functions are re-exported he
 
 from __future__ import annotations
 
+import io
 import os
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from vbi.io.atomic import atomic_path
+from vbi.io.atomic import InterruptGuard, write_bytes
 from vbi.io.h5util import dataset, stamp, string_dataset, to_json
 from vbi.io.layout import (
     FILE_KEYS,
@@ -64,7 +65,11 @@ def write_results(
     results : vbi.results.Results
     path : path
         The target file; replaced only once the new file is complete. Missing directories
-        are created.
+        are created. The file is built in memory and written with
+        :func:`vbi.io.atomic.write_bytes`: a full disk is an ``OSError`` (``ENOSPC``) before
+        anything is written, and Ctrl-C during the write raises ``KeyboardInterrupt`` once the
+        temporary file is removed; either way an existing ``path`` is kept. The caller takes
+        the output's lock (:func:`vbi.io.lock.output_lock`) where other writers may run.
     float32 : bool
         Store the bridge field histories (``/bridge/deflection``, ``/bridge/dofs``) in single
         precision (halves the largest datasets; relative rounding 6e-8). Everything else is
@@ -81,15 +86,19 @@ def write_results(
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w", track_order=True) as f:
-        _write_root(f, results, case)
-        time, time_out = _write_time(f, results)
-        _write_bridge(f, results, time_out, float32)
-        _write_sensors(f, results, time)
-        _write_wheels(f, results, time)
-        _write_vehicles(f, results, time)
-        _write_events(f, results)
-        _write_envelope(f, results)
+    with InterruptGuard() as guard:
+        image = io.BytesIO()
+        with h5py.File(image, "w", track_order=True, libver=("v108", "v108")) as f:
+            _write_root(f, results, case)
+            time, time_out = _write_time(f, results)
+            _write_bridge(f, results, time_out, float32)
+            _write_sensors(f, results, time)
+            _write_wheels(f, results, time)
+            _write_vehicles(f, results, time)
+            _write_events(f, results)
+            _write_envelope(f, results)
+        guard.check()
+        write_bytes(path, image.getbuffer(), guard)
     return path
 
 

@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 
 from vbi.errors import InputError, Problem
-from vbi.io.h5util import from_json, read_strings
+from vbi.io.h5util import from_json, read_checked, read_strings
 from vbi.io.layout import FORMAT_VERSION, KIND, SENSOR_QUANTITIES
 from vbi.results import Envelope, EnvelopeQuantity, LiftOff, Results, SensorResult, WheelInfo
 
@@ -23,8 +23,21 @@ def _open(path: str | os.PathLike) -> h5py.File:
         raise InputError(Problem(str(path), (), "file not found"))
     try:
         return h5py.File(p, "r")
-    except OSError:
+    except OSError as exc:
+        if p.stat().st_size and _hdf5_signature(p):
+            raise InputError(
+                Problem(str(path), (), f"damaged HDF5 file: it does not open ({exc})")
+            ) from None
         raise InputError(Problem(str(path), (), "not an HDF5 file")) from None
+
+
+def _hdf5_signature(p: Path) -> bool:
+    """Whether ``p`` starts with the HDF5 signature (a file HDF5 wrote)."""
+    try:
+        with open(p, "rb") as f:
+            return f.read(8) == b"\x89HDF\r\n\x1a\n"
+    except OSError:
+        return False
 
 
 def _text(value: Any) -> str:
@@ -73,7 +86,8 @@ def load_results(path: str | os.PathLike) -> Results:
                 )
             )
         try:
-            return _read(f, Path(path))
+            with read_checked(path):
+                return _read(f, Path(path))
         except KeyError as exc:
             raise InputError(Problem(str(path), (), f"incomplete results file: {exc}")) from None
 
@@ -212,7 +226,8 @@ def load_embedded_case(path: str | os.PathLike):
     with _open(path) as f:
         if "case" not in f:
             raise InputError(Problem(str(path), (), "no embedded case (/case)"))
-        text = read_strings(f["case"])
+        with read_checked(path):
+            text = read_strings(f["case"])
         case_dir = _text(f.attrs.get("case_dir", "")) or None
         source = _text(f.attrs.get("case_source", "")) or "case.yaml"
     where = Path(case_dir) / Path(source).name if case_dir else None
