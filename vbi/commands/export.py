@@ -32,6 +32,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="DIR",
         help="sensors.csv, wheels.csv and envelope.csv in DIR (header rows with units)",
     )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace existing files that are not exports vbi wrote",
+    )
     p.set_defaults(func=run)
 
 
@@ -44,8 +49,11 @@ def _check_target(source: Path, target: str | None, flag: str, *also: Path) -> N
 
 
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+
     from vbi.io import export
     from vbi.io.hdf5 import load_results
+    from vbi.io.lock import output_lock
 
     if not (args.xdmf or args.vtu or args.csv):
         raise InputError(Problem("vbi export", (), "nothing to do: give --xdmf, --vtu or --csv"))
@@ -53,7 +61,19 @@ def run(args: argparse.Namespace) -> int:
     if args.xdmf:
         _check_target(source, args.xdmf, "--xdmf", Path(args.xdmf + ".h5"))
     _check_target(source, args.vtu, "--vtu")
-    results = load_results(source)
+    if args.csv:
+        _check_target(source, args.csv, "--csv", *(Path(args.csv) / n for n in export.CSV_FILES))
+    targets = export.check_targets(args.xdmf, args.vtu, args.csv, args.overwrite)
+    with contextlib.ExitStack() as locks:
+        for _, target in targets:
+            if target.parent.is_dir():  # (a missing folder is created, and is nobody's yet)
+                locks.enter_context(output_lock(target))
+        return _export(args, source, load_results(source))
+
+
+def _export(args: argparse.Namespace, source: Path, results) -> int:
+    from vbi.io import export
+
     written: list[Path] = []
     try:
         for target in (args.xdmf, args.vtu):
@@ -66,8 +86,11 @@ def run(args: argparse.Namespace) -> int:
         if args.csv:
             written += export.write_csv(results, args.csv)
     except OSError as exc:
-        raise InputError(
-            Problem(exc.filename or "vbi export", (), exc.strerror or str(exc))
+        from vbi.errors import RunError
+
+        raise RunError(
+            f"{exc.filename or 'vbi export'}: cannot write: {exc.strerror or exc}; "
+            "existing files there are kept"
         ) from None
     for path in written:
         print(path)

@@ -19,6 +19,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("case", metavar="CASE", help="case file (YAML)")
     p.add_argument("-o", "--output", metavar="OUT.h5", help="results file")
     p.add_argument("--no-output", action="store_true", help="do not write a results file")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an existing output that is not a vbi results file",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument(
         "--progress",
@@ -39,14 +44,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def output_path(args: argparse.Namespace, case) -> Path | None:
-    """Where the results go: -o, else output.file (relative to the case), else NAME.h5."""
+    """Where the results go: -o, else output.file (relative to the case and inside its
+    directory), else NAME.h5."""
     if args.no_output:
         return None
     if args.output:
         return Path(args.output)
     if case.output.file:
-        p = Path(case.output.file)
-        return p if p.is_absolute() else case.document.base_dir / p
+        from vbi.io.outputs import case_output
+
+        return case_output(case, case.output.file)
     safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in case.name)
     return Path(f"{safe}.h5")
 
@@ -161,11 +168,32 @@ def print_summary(summary: dict, out: Path | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import contextlib
+
     from vbi.checks import load_case
+    from vbi.io.atomic import stale_temporaries
+    from vbi.io.lock import output_lock
+    from vbi.io.outputs import check_not_input, check_replaceable
+    from vbi.limits import recording_inputs
+
+    with recording_inputs() as inputs:
+        case = load_case(args.case, args.overrides)
+        out = output_path(args, case)
+        if out is not None:
+            flag = "-o" if args.output else "output.file"
+            check_not_input(out, [Path(args.case).resolve(), *inputs], flag)
+            check_replaceable(out, ("vbi.results",), args.overwrite, flag)
+        with output_lock(out) if out is not None else contextlib.nullcontext():
+            if out is not None:
+                for note in stale_temporaries(out):
+                    print(f"warning: {note}", file=sys.stderr)
+            return _run(args, case, out)
+
+
+def _run(args: argparse.Namespace, case, out: Path | None) -> int:
     from vbi.errors import RunError
     from vbi.simulate import simulate
 
-    case = load_case(args.case, args.overrides)
     if args.coupling:
         from vbi.coupling import METHODS
         from vbi.errors import InputError, Problem
@@ -183,14 +211,18 @@ def run(args: argparse.Namespace) -> int:
         results = simulate(case, coupling=args.coupling, progress=update)
     finally:
         close()
-    out = output_path(args, case)
+    failure = None
     if out is not None:
         from vbi.io.hdf5 import write_results
 
         try:
             write_results(results, out, float32=case.output.float32, case=case)
-        except OSError as exc:
-            raise RunError(f"{out}: cannot write the results file: {exc.strerror or exc}") from None
+        except OSError as exc:  # a full disk: the summary is still printed, then the error
+            failure = f"{out}: cannot write the results file: {exc.strerror or exc}"
+            if exc.filename is not None and str(exc.filename) != str(out):
+                failure += f" ({exc.filename})"
+            failure += "; an existing file there is kept"
+            out = None
     summary = results.summary()
     if args.json:
         for w in results.warnings:
@@ -199,4 +231,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print_summary(summary, out)
+    if failure is not None:
+        sys.stdout.flush()
+        raise RunError(failure)
     return 0

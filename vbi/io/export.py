@@ -19,7 +19,11 @@ meshio's XDMF time-series writer (5.3) has two known problems, worked around her
   step carries its Geometry and Topology (referring to the same heavy data) and the separate
   grid is dropped; meshio's reader still reads the file.
 
-Every file is written atomically (see :mod:`vbi.io.atomic`).
+Every file is written atomically (see :mod:`vbi.io.atomic`); the XDMF data file is built in
+memory and written after a free-space check (HDF5 handles a full disk badly). Every file says
+that vbi wrote it (:data:`MARK` in the XML files, ``format = "vbi.xdmf-data"`` on the data
+file, the header row of the CSV tables), so that :func:`check_targets` can refuse to replace
+a file that vbi did not write.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import copy
 import csv
 import io
 import os
+import re
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
@@ -35,18 +40,81 @@ from pathlib import Path
 
 import numpy as np
 
-from vbi.io.atomic import atomic_path
+from vbi.errors import InputError, Problem
+from vbi.io.atomic import InterruptGuard, atomic_path, write_bytes
 from vbi.io.layout import SENSOR_QUANTITIES
 from vbi.results import Results
 
 __all__ = [
+    "MARK",
     "bridge_mesh",
+    "check_targets",
     "envelope_table",
     "point_data",
     "write_csv",
     "write_vtu",
     "write_xdmf",
 ]
+
+
+#: The comment at the top of the XML files that vbi writes (XDMF, PVD).
+MARK = " written by vbi export "
+
+_STEP = re.compile(r"step-\d{6}\.vtu")
+
+
+def xdmf_data_path(path: Path) -> Path:
+    """The heavy-data file of the XDMF file ``path``: ``<name>.h5`` beside it."""
+    return path.with_name(path.name + ".h5")
+
+
+def vtu_folder(path: Path) -> Path:
+    """The folder of step files of the PVD collection ``path``: ``<stem>_vtu`` beside it."""
+    return path.with_name(f"{path.stem}_vtu")
+
+
+def _written_by_vbi(path: Path) -> bool:
+    """Whether the existing file or folder ``path`` is an export that vbi wrote."""
+    if path.is_dir():
+        return all(_STEP.fullmatch(p.name) for p in path.iterdir())
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    if path.suffix == ".h5":
+        from vbi.io.outputs import vbi_format
+
+        return vbi_format(path) == "vbi.xdmf-data"
+    if path.suffix == ".csv":
+        return head.startswith((b"time [s],", b"x [m],"))
+    return MARK.encode() in head
+
+
+def check_targets(
+    xdmf: str | None, vtu: str | None, csv_dir: str | None, overwrite: bool
+) -> list[tuple[str, Path]]:
+    """Every file an export will write, as (flag, path); refuses (an :class:`InputError`)
+    to replace a file or folder that vbi did not write, unless ``overwrite``."""
+    targets: list[tuple[str, Path]] = []
+    if xdmf:
+        targets += [("--xdmf", Path(xdmf)), ("--xdmf", xdmf_data_path(Path(xdmf)))]
+    if vtu:
+        targets += [("--vtu", Path(vtu)), ("--vtu", vtu_folder(Path(vtu)))]
+    if csv_dir:
+        targets += [("--csv", Path(csv_dir) / n) for n in CSV_FILES]
+    if not overwrite:
+        for flag, p in targets:
+            if (p.exists() or p.is_symlink()) and not _written_by_vbi(p):
+                raise InputError(
+                    Problem(
+                        flag,
+                        (),
+                        f"{p} exists and is not an export vbi wrote; refusing to replace it "
+                        "(give --overwrite to replace it)",
+                    )
+                )
+    return targets
 
 
 def bridge_mesh(results: Results) -> tuple[np.ndarray, list[tuple[str, np.ndarray]]]:
@@ -74,15 +142,16 @@ def _xdmf_writer_class():
     class Writer(TimeSeriesWriter):
         """meshio's writer with its data file where we say and 2-node polylines."""
 
-        def __init__(self, xml_path: Path, h5_path: Path, h5_name: str):
+        def __init__(self, xml_path: Path, image: io.BytesIO, h5_name: str):
             super().__init__(xml_path)
-            self._h5_path, self._h5_name = h5_path, h5_name
+            self._image, self._h5_name = image, h5_name
 
         def __enter__(self):
             import h5py
 
             self.h5_filename = self._h5_name  # the XDMF refers to its basename
-            self.h5_file = h5py.File(self._h5_path, "w")
+            self.h5_file = h5py.File(self._image, "w")  # in memory, written by write_xdmf
+            self.h5_file.attrs["format"] = "vbi.xdmf-data"
             return self
 
         def cells(self, cells, grid):
@@ -93,6 +162,7 @@ def _xdmf_writer_class():
 
         def __exit__(self, *exc):
             _inline_mesh(self.domain, self.collection, self.mesh_name)
+            self.xdmf_file.insert(0, ET.Comment(MARK))
             return super().__exit__(*exc)
 
     return Writer
@@ -132,14 +202,17 @@ def write_xdmf(results: Results, path: str | os.PathLike) -> tuple[Path, Path]:
         The XDMF file and its data file.
     """
     path = Path(path)
-    data = path.with_name(path.name + ".h5")
+    data = xdmf_data_path(path)
     writer = _xdmf_writer_class()
     points, cells = bridge_mesh(results)
-    with atomic_path(path) as xml_tmp, atomic_path(data) as h5_tmp:  # data renamed first
-        with writer(xml_tmp, h5_tmp, data.name) as w:
+    with InterruptGuard() as guard, atomic_path(path) as xml_tmp:
+        image = io.BytesIO()
+        with writer(xml_tmp, image, data.name) as w:
             w.write_points_cells(points, cells)
             for k, t in enumerate(results.t_out):
                 w.write_data(float(t), point_data=point_data(results, k))
+        guard.check()
+        write_bytes(data, image.getbuffer(), guard)  # the data renamed first, then the XDMF
     return path, data
 
 
@@ -163,7 +236,7 @@ def write_vtu(results: Results, path: str | os.PathLike) -> tuple[Path, list[Pat
     import meshio
 
     path = Path(path)
-    folder = path.with_name(f"{path.stem}_vtu")
+    folder = vtu_folder(path)
     points, cells = bridge_mesh(results)
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=path.parent))
     try:
@@ -195,6 +268,7 @@ def _replace_folder(new: Path, folder: Path) -> None:
 
 def _pvd(times: np.ndarray, files: list[str]) -> bytes:
     root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
+    root.append(ET.Comment(MARK))
     collection = ET.SubElement(root, "Collection")
     for t, name in zip(times, files, strict=True):
         ET.SubElement(collection, "DataSet", timestep=repr(float(t)), group="", part="0", file=name)
@@ -267,6 +341,10 @@ def wheel_table(results: Results) -> str:
             results.road_elevation[:, i],
         ]
     return _table(header, columns)
+
+
+#: The tables of :func:`write_csv`.
+CSV_FILES = ("sensors.csv", "wheels.csv", "envelope.csv")
 
 
 def write_csv(results: Results, directory: str | os.PathLike) -> list[Path]:

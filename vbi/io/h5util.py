@@ -148,7 +148,7 @@ def read_checked(path: Any) -> Iterator[None]:
             Problem(str(path), (), f"damaged file: {exc}; restore it or compute it again")
         ) from None
     except OSError as exc:  # HDF5: a checksum, a filter or an address that fails
-        reason = str(exc).split("(")[0].strip() or type(exc).__name__
+        reason = str(exc).splitlines()[0].strip() if str(exc) else type(exc).__name__
         raise InputError(
             Problem(
                 str(path),
