@@ -3,9 +3,18 @@
 =====================  ===============================================================
 ``local``              a process pool of N workers on this machine (default: all cores),
                        BLAS threads capped to one per worker
-``dask://HOST:PORT``   an existing Dask distributed scheduler (``Client.get_executor()``)
+``dask://HOST:PORT``   an existing Dask distributed scheduler (``Client.get_executor()``),
+                       plain TCP
+``dask+tls://H:PORT``  the same over TLS (:class:`TLSFiles`, or the ``distributed.comm.tls``
+                       settings of the Dask configuration)
 ``dask-local``         a ``distributed.LocalCluster`` of N single-threaded worker processes
 =====================  ===============================================================
+
+A Dask scheduler must be trusted: Dask unpickles what it receives from the scheduler and its
+workers, so whoever runs (or can pose as) the scheduler runs code in this process. Over plain
+TCP anyone on the network path can; TLS with a CA of your own and client certificates
+authenticates both ends. The address is checked in full (scheme, host name or IP address,
+port 1-65535) before anything connects.
 
 ``local`` with one worker runs the batches in this process (no pool to start). Dask is an
 optional extra (``pip install 'vbi[dask]'``), imported only when asked for.
@@ -20,8 +29,10 @@ parent's pipes.
 from __future__ import annotations
 
 import contextlib
+import ipaddress
 import multiprocessing
 import os
+import re
 import sys
 import threading
 import time
@@ -34,6 +45,7 @@ from vbi.errors import InputError, Problem
 __all__ = [
     "InlineExecutor",
     "Pool",
+    "TLSFiles",
     "cap_blas_threads",
     "check_scheduler",
     "open_pool",
@@ -151,21 +163,88 @@ class Pool:
     description: str
 
 
+@dataclass(frozen=True)
+class TLSFiles:
+    """TLS files for a Dask scheduler (PEM): the CA that signed the scheduler's certificate,
+    and this client's certificate and key (the key may be inside ``cert``)."""
+
+    ca_file: str | None = None
+    cert: str | None = None
+    key: str | None = None
+
+    def __bool__(self) -> bool:
+        return any((self.ca_file, self.cert, self.key))
+
+
+_LABEL = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)")
+_SCHEMES = {"dask://": "tcp", "dask+tls://": "tls"}
+_EXPECTED = "expected local, dask-local, dask://HOST:PORT or dask+tls://HOST:PORT"
+
+
+def _bad_scheduler(text: str, why: str) -> InputError:
+    return InputError(Problem("--scheduler", (), f"{why}; {_EXPECTED}, got {text!r}"))
+
+
+def _check_host(text: str, host: str) -> str:
+    """``host`` (a name, an IPv4 address or a bracketed IPv6 address) as written in a URL."""
+    if host.startswith("[") and host.endswith("]"):
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            raise _bad_scheduler(text, f"{host} is not an IPv6 address") from None
+        return host
+    with contextlib.suppress(ValueError):
+        ipaddress.IPv4Address(host)
+        return host
+    if len(host) > 253 or not all(_LABEL.fullmatch(p) for p in host.rstrip(".").split(".")):
+        raise _bad_scheduler(text, f"{host!r} is not a host name or IP address")
+    return host
+
+
 def parse_scheduler(text: str) -> tuple[str, str | None]:
-    """``("local", None)``, ``("dask-local", None)`` or ``("dask", "tcp://HOST:PORT")``."""
+    """``("local", None)``, ``("dask-local", None)`` or ``("dask", "tcp://HOST:PORT")``
+    (``tls://`` for ``dask+tls://``); anything else is an :class:`InputError`."""
     if text in ("local", "dask-local"):
         return text, None
-    if text.startswith("dask://"):
-        address = text.removeprefix("dask://")
-        host, sep, port = address.rpartition(":")
-        if sep and host and port.isdigit():
-            return "dask", f"tcp://{address}"
-    raise InputError(
-        Problem(
-            "--scheduler",
-            (),
-            f"expected local, dask-local or dask://HOST:PORT, got {text!r}",
-        )
+    prefix = next((p for p in _SCHEMES if text.startswith(p)), None)
+    if prefix is None:
+        raise _bad_scheduler(text, "unknown scheduler")
+    scheme, address = _SCHEMES[prefix], text.removeprefix(prefix)
+    host, sep, port = address.rpartition(":")
+    if not sep or not host:
+        raise _bad_scheduler(text, "no HOST:PORT")
+    if not (port.isascii() and port.isdigit()) or not 1 <= int(port) <= 65535:
+        raise _bad_scheduler(text, f"port {port!r} is not a number from 1 to 65535")
+    host = _check_host(text, host)
+    return "dask", f"{scheme}://{host}:{int(port)}"
+
+
+def _security(distributed, address: str, tls: TLSFiles | None):
+    """The ``distributed.Security`` of a connection to ``address``."""
+    if not address.startswith("tls://"):
+        if tls:
+            raise InputError(
+                Problem(
+                    "--tls-ca-file",
+                    (),
+                    "TLS files given for a plain TCP scheduler; write dask+tls://HOST:PORT",
+                )
+            )
+        return None
+    if not tls:
+        return distributed.Security(require_encryption=True)  # the Dask configuration's
+    for flag, name in (
+        ("--tls-ca-file", tls.ca_file),
+        ("--tls-cert", tls.cert),
+        ("--tls-key", tls.key),
+    ):
+        if name is not None and not os.path.isfile(name):
+            raise InputError(Problem(flag, (), f"file not found: {name}"))
+    return distributed.Security(
+        tls_ca_file=tls.ca_file,
+        tls_client_cert=tls.cert,
+        tls_client_key=tls.key,
+        require_encryption=True,
     )
 
 
@@ -193,22 +272,30 @@ def _process_context():
     return multiprocessing.get_context("spawn")
 
 
-def check_scheduler(scheduler: str, jobs: int | None) -> None:
-    """Raise :class:`InputError` now if ``open_pool(scheduler, jobs)`` would refuse them."""
-    kind, _ = parse_scheduler(scheduler)
+def check_scheduler(scheduler: str, jobs: int | None, tls: TLSFiles | None = None) -> None:
+    """Raise :class:`InputError` now if ``open_pool(scheduler, jobs, tls)`` would refuse
+    them."""
+    kind, address = parse_scheduler(scheduler)
     if jobs is not None and jobs < 1:
         raise InputError(Problem("-j", (), f"must be a positive number of workers, got {jobs}"))
+    if tls and kind != "dask":
+        raise InputError(Problem("--tls-ca-file", (), "TLS files are for dask+tls:// only"))
     if kind != "local":
-        _require_dask()
+        distributed = _require_dask()
+        if address is not None:
+            _security(distributed, address, tls)
 
 
 @contextlib.contextmanager
-def open_pool(scheduler: str = "local", jobs: int | None = None) -> Iterator[Pool]:
+def open_pool(
+    scheduler: str = "local", jobs: int | None = None, tls: TLSFiles | None = None
+) -> Iterator[Pool]:
     """An executor for ``scheduler`` with ``jobs`` workers (default: all cores).
 
     For ``dask://HOST:PORT`` the cluster decides the number of workers; ``jobs`` is ignored.
+    ``tls`` are the TLS files of a ``dask+tls://`` scheduler.
     """
-    check_scheduler(scheduler, jobs)
+    check_scheduler(scheduler, jobs, tls)
     kind, address = parse_scheduler(scheduler)
     n = jobs or os.cpu_count() or 1
     if kind == "local":
@@ -243,8 +330,10 @@ def open_pool(scheduler: str = "local", jobs: int | None = None) -> Iterator[Poo
             yield Pool(client.get_executor(pure=False), n, f"Dask LocalCluster of {n} workers")
         return
     try:
-        client = distributed.Client(address, timeout=10)
-    except OSError as exc:
+        client = distributed.Client(
+            address, timeout=10, security=_security(distributed, address, tls)
+        )
+    except (OSError, ValueError, TypeError) as exc:
         raise InputError(
             Problem("--scheduler", (), f"cannot reach the Dask scheduler at {address}: {exc}")
         ) from None

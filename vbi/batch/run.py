@@ -18,7 +18,7 @@ from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-from vbi.batch.executors import check_scheduler, open_pool
+from vbi.batch.executors import TLSFiles, check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
 from vbi.batch.store import StudyStore, stale_files
 from vbi.batch.study import Choice, Study
@@ -165,6 +165,7 @@ def run_study(
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_start: Callable[[int, int, str], None] | None = None,
+    tls: TLSFiles | None = None,
 ) -> StudyReport:
     """Run (or complete, with ``resume``) ``study`` into the study file ``out``.
 
@@ -173,7 +174,9 @@ def run_study(
     jobs : int, optional
         Workers (default: all cores; ignored for ``dask://``).
     scheduler : str
-        ``local``, ``dask-local`` or ``dask://HOST:PORT``.
+        ``local``, ``dask-local``, ``dask://HOST:PORT`` or ``dask+tls://HOST:PORT``.
+    tls : TLSFiles, optional
+        CA, certificate and key for ``dask+tls://``.
     keep : str, optional
         ``summary`` (default), ``sensors`` or ``histories``; on resume, the file's.
     batch_size : int, optional
@@ -186,39 +189,18 @@ def run_study(
         ``on_start(pending, already_done, workers)`` once the pool is up.
     """
     out = Path(out)
-    check_scheduler(scheduler, jobs)  # before the file is created: a typo costs nothing
+    check_scheduler(scheduler, jobs, tls)  # before the file is created: a typo costs nothing
     with output_lock(out):  # one writer per study file
         notes = tuple(stale_files(out))
-        return _run_locked(
-            study,
-            out,
-            jobs,
-            scheduler,
-            resume,
-            keep,
-            batch_size,
-            lockstep,
-            overwrite,
-            progress,
-            on_start,
-            notes,
-        )
+        return _run_locked(study, out, dict(locals()), notes)
 
 
-def _run_locked(
-    study,
-    out,
-    jobs,
-    scheduler,
-    resume,
-    keep,
-    batch_size,
-    lockstep,
-    overwrite,
-    progress,
-    on_start,
-    notes,
-) -> StudyReport:
+def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) -> StudyReport:
+    """:func:`run_study` once the output's lock is held (``options``: its arguments)."""
+    jobs, scheduler, tls = options["jobs"], options["scheduler"], options["tls"]
+    resume, keep, overwrite = options["resume"], options["keep"], options["overwrite"]
+    batch_size, lockstep = options["batch_size"], options["lockstep"]
+    progress, on_start = options["progress"], options["on_start"]
     start = time.perf_counter()
     try:
         store = _open_store(study, out, resume, keep, overwrite)
@@ -234,7 +216,7 @@ def _run_locked(
     error = ""
     try:
         pending = [i for i in range(study.n_runs) if i not in store.done]
-        with open_pool(scheduler, jobs) as pool:
+        with open_pool(scheduler, jobs, tls) as pool:
             description = pool.description
             size = batch_size or max(
                 1, min(MAX_GROUP, math.ceil(len(pending) / (4 * pool.workers)))

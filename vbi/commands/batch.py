@@ -24,9 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         default="local",
         metavar="WHERE",
-        help="local (default: a process pool), dask://HOST:PORT (a Dask scheduler) or "
-        "dask-local (a Dask LocalCluster of N workers)",
+        help="local (default: a process pool), dask://HOST:PORT (a Dask scheduler, plain "
+        "TCP), dask+tls://HOST:PORT (over TLS) or dask-local (a Dask LocalCluster of N "
+        "workers). A Dask scheduler must be trusted: Dask unpickles what it sends",
     )
+    p.add_argument("--tls-ca-file", metavar="CA.pem", help="CA of a dask+tls:// scheduler")
+    p.add_argument("--tls-cert", metavar="CERT.pem", help="client certificate (dask+tls://)")
+    p.add_argument("--tls-key", metavar="KEY.pem", help="client key (dask+tls://)")
     p.add_argument("--resume", action="store_true", help="compute only the runs OUT.h5 lacks")
     p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument(
@@ -107,6 +111,7 @@ def _print_failures(failures: list[tuple[int, str]]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import daf_statistics, load_study, read_table, run_study
+    from vbi.batch.executors import TLSFiles
 
     study = load_study(args.study)
     bar = _Bar(args.progress)
@@ -123,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=bar.update,
             on_start=bar.start,
+            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
         )
     finally:
         bar.close()
