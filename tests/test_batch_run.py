@@ -339,7 +339,7 @@ def test_dask_missing_names_the_extra(monkeypatch):
     with pytest.raises(InputError, match=r"pip install 'vbi\[dask\]'"):
         with open_pool("dask-local", 2):
             pass
-    with pytest.raises(InputError, match="expected local, dask-local or dask://HOST:PORT"):
+    with pytest.raises(InputError, match="expected local, dask-local, dask://HOST:PORT"):
         with open_pool("dask:/nowhere", 2):
             pass
 
