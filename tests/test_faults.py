@@ -328,6 +328,11 @@ def test_no_command_overwrites_its_inputs_or_a_foreign_file(work, capsys):
         assert main(["run", case, "-o", str(work / target)]) == 1
         assert "is an input of this command" in capsys.readouterr().err
     assert (work / "case.yaml").read_text() == CASE
+    # every command: what it read it does not write (vbi.cli records the inputs)
+    bridge = str(work / "bridge.yaml")
+    assert main(["influence", bridge, "--quantity", "moment", "--at", "5", "--csv", bridge]) == 1
+    assert "is an input of this command" in capsys.readouterr().err
+    assert (work / "bridge.yaml").read_text() == BRIDGE
     foreign = work / "notes.h5"
     foreign.write_text("mine")
     assert main(["run", case, "-o", str(foreign)]) == 1

@@ -51,8 +51,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    from vbi.limits import recording_inputs
+
     try:
-        return int(args.func(args) or 0)
+        with recording_inputs():  # what a command reads it never writes (vbi.io.atomic)
+            return int(args.func(args) or 0)
     except InputError as exc:
         for problem in exc.problems:
             print(f"error: {problem}", file=sys.stderr)

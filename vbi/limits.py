@@ -24,7 +24,9 @@ __all__ = [
     "LIMITS",
     "Limit",
     "check_input_file",
+    "inputs_read",
     "limit",
+    "note_input",
     "over_limit",
     "read_input_bytes",
     "recording_inputs",
@@ -40,13 +42,33 @@ _READ: contextvars.ContextVar[list[Path] | None] = contextvars.ContextVar(
 def recording_inputs() -> Iterator[list[Path]]:
     """Collect the input files read inside the ``with`` block (every reader of vbi checks its
     file with :func:`check_input_file`): a list of resolved paths, in the order read, filled
-    as the block runs. A study digests them; commands refuse to overwrite them."""
+    as the block runs (an enclosing block gets them too). A study digests them; commands
+    refuse to overwrite them."""
+    outer = _READ.get()
     seen: list[Path] = []
     token = _READ.set(seen)
     try:
         yield seen
     finally:
         _READ.reset(token)
+        if outer is not None:  # an enclosing block records them too
+            outer.extend(p for p in seen if p not in outer)
+
+
+def note_input(path: str | os.PathLike) -> None:
+    """Record ``path`` as an input file of the running :func:`recording_inputs` block (for
+    readers that do not go through :func:`check_input_file`, such as those of results
+    files)."""
+    seen = _READ.get()
+    if seen is not None:
+        resolved = Path(path).resolve()
+        if resolved not in seen:
+            seen.append(resolved)
+
+
+def inputs_read() -> tuple[Path, ...]:
+    """The input files recorded so far by the running :func:`recording_inputs` block."""
+    return tuple(_READ.get() or ())
 
 
 @dataclass(frozen=True)
@@ -191,11 +213,7 @@ def check_input_file(path: str | os.PathLike, what: str = "file") -> None:
     too_big = over_limit("input_bytes", info.st_size)
     if too_big:
         raise InputError(Problem(source, (), f"{what} of {too_big}"))
-    seen = _READ.get()
-    if seen is not None:
-        resolved = p.resolve()
-        if resolved not in seen:
-            seen.append(resolved)
+    note_input(p)
 
 
 def read_input_bytes(path: str | os.PathLike, what: str = "file") -> bytes:

@@ -18,6 +18,7 @@ import numpy as np
 
 from vbi.errors import InputError, Problem
 from vbi.io.h5util import read_checked
+from vbi.limits import note_input
 
 __all__ = ["PERCENTILES", "QUANTITIES", "StudyTable", "daf_statistics", "read_table"]
 
@@ -80,6 +81,7 @@ def read_table(path: str | os.PathLike) -> StudyTable:
     p = Path(path)
     if not p.is_file():
         raise InputError(Problem(str(path), (), "file not found"))
+    note_input(p)
     try:
         f = h5py.File(p, "r")
     except OSError:

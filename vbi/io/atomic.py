@@ -271,6 +271,7 @@ def atomic_path(target: str | os.PathLike, *, suffix: str | None = None) -> Iter
     target = Path(target)
     directory = target.parent if str(target.parent) else Path(".")
     suffix = target.suffix if suffix is None else suffix
+    _refuse_input(target)
     if not directory.is_dir():
         raise FileNotFoundError(2, "no such directory", str(directory))
     try:
@@ -289,6 +290,20 @@ def atomic_path(target: str | os.PathLike, *, suffix: str | None = None) -> Iter
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _refuse_input(target: Path) -> None:
+    """No command overwrites one of its own input files (see
+    :func:`vbi.limits.recording_inputs`; ``vbi.cli.main`` records every command's)."""
+    from vbi.limits import inputs_read
+
+    read = inputs_read()
+    if read and target.resolve() in read:
+        from vbi.errors import InputError, Problem
+
+        raise InputError(
+            Problem(str(target), (), "is an input of this command; refusing to overwrite it")
+        )
 
 
 def _reserve(directory: Path, target: Path, suffix: str) -> Path:

@@ -12,6 +12,7 @@ import numpy as np
 from vbi.errors import InputError, Problem
 from vbi.io.h5util import from_json, read_checked, read_strings
 from vbi.io.layout import FORMAT_VERSION, KIND, SENSOR_QUANTITIES
+from vbi.limits import note_input
 from vbi.results import Envelope, EnvelopeQuantity, LiftOff, Results, SensorResult, WheelInfo
 
 __all__ = ["file_kind", "load_embedded_case", "load_results"]
@@ -21,6 +22,7 @@ def _open(path: str | os.PathLike) -> h5py.File:
     p = Path(path)
     if not p.is_file():
         raise InputError(Problem(str(path), (), "file not found"))
+    note_input(p)
     try:
         return h5py.File(p, "r")
     except OSError as exc:
