@@ -201,18 +201,25 @@ def tmpfs(tmp_path):
 def test_a_real_full_disk(work, tmpfs, capsys):
     for name in ("bridge.yaml", "case.yaml", "study.yaml", "out.h5"):
         shutil.copy(work / name, tmpfs / name)
-    free = shutil.disk_usage(tmpfs).free
-    (tmpfs / "fill").write_bytes(b"\0" * (free - 60_000))
+    fill = tmpfs / "fill"
+    fill.write_bytes(b"\0" * (shutil.disk_usage(tmpfs).free - 60_000))
     old = (tmpfs / "out.h5").read_bytes()
     assert main(["run", str(tmpfs / "case.yaml"), "-o", str(tmpfs / "out.h5")]) == 1
     assert "No space left" in capsys.readouterr().err
     assert (tmpfs / "out.h5").read_bytes() == old
     assert main(["export", str(tmpfs / "out.h5"), "--xdmf", str(tmpfs / "o.xdmf")]) == 1
-    assert main(["batch", str(tmpfs / "study.yaml"), "-o", str(tmpfs / "s.h5"), "-j", "1"]) == 1
+    assert "No space left" in capsys.readouterr().err
+    # a batch that runs out of room after its file was created: stops, resumable
+    fill.unlink()
+    fill.write_bytes(b"\0" * (shutil.disk_usage(tmpfs).free - 1_200_000))
+    study, out = str(tmpfs / "study.yaml"), tmpfs / "s.h5"
+    assert main(["batch", study, "-o", str(out), "-j", "1", "--batch-size", "1"]) == 1
     err = capsys.readouterr().err
-    assert "Traceback" not in err and "No space left" in err
-    (tmpfs / "fill").unlink()
-    assert main(["batch", str(tmpfs / "study.yaml"), "-o", str(tmpfs / "s.h5"), "-j", "1"]) == 0
+    assert "Traceback" not in err and "No space left" in err and "--resume" in err
+    assert read_table(out).index.size == 0 and journal_path(out).is_file()
+    fill.unlink()
+    assert main(["batch", study, "-o", str(out), "-j", "1", "--resume"]) == 0
+    assert sorted(read_table(out).index.tolist()) == [0, 1, 2, 3]
     assert load_results(tmpfs / "out.h5").steps > 0
 
 

@@ -66,8 +66,7 @@ def run(args: argparse.Namespace) -> int:
     targets = export.check_targets(args.xdmf, args.vtu, args.csv, args.overwrite)
     with contextlib.ExitStack() as locks:
         for _, target in targets:
-            if target.parent.is_dir():  # (a missing folder is created, and is nobody's yet)
-                locks.enter_context(output_lock(target))
+            locks.enter_context(output_lock(target))
         return _export(args, source, load_results(source))
 
 

@@ -115,7 +115,14 @@ def _same_file(fd: int, lock: Path) -> bool:
 
 
 def _acquire(path: Path, lock: Path) -> int:
-    """An open descriptor of ``lock``, locked by this process."""
+    """An open descriptor of ``lock``, locked by this process (missing directories are
+    created: the writer would create them anyway)."""
+    try:
+        lock.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            Problem(str(path), (), f"cannot create the directory {lock.parent}: {exc.strerror}")
+        ) from None
     for _ in range(20):
         try:
             fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
