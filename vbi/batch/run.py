@@ -227,9 +227,15 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
 
             def record(outcomes: list[Outcome]) -> None:
                 nonlocal computed, failed
-                store.append(
-                    outcomes, {o.index: study.values(o.index, store.entropy) for o in outcomes}
-                )
+                try:
+                    store.append(
+                        outcomes, {o.index: study.values(o.index, store.entropy) for o in outcomes}
+                    )
+                except OSError:  # a full disk: runs already journalled count as computed
+                    kept = [o for o in outcomes if o.index in store.journalled]
+                    computed += len(kept)
+                    failed += sum(not o.ok for o in kept)
+                    raise
                 bad = sum(not o.ok for o in outcomes)
                 computed += len(outcomes)
                 failed += bad

@@ -215,6 +215,7 @@ class StudyStore:
         }
         self.rows = int(file["runs"].attrs["rows"])
         self.done: set[int] = set(file["runs/index"][: self.rows].tolist())
+        self.journalled: set[int] = set(self.done)  # done, or safe in the journal
         self._dirty = False  # an HDF5 write begun and not finished
         self._clean_histories = True  # stale temporaries in the histories folder not yet removed
 
@@ -305,6 +306,7 @@ class StudyStore:
         with InterruptGuard():  # Ctrl-C waits for the rows to be written, then stops the batch
             self._dirty = True  # until the HDF5 rows are in: a failure leaves them to the journal
             size = self.journal.write({"row": _encode(r)} for r in records)
+            self.journalled.update(o.index for o in fresh)
             # HDF5 may crash on a full disk: check first (the rows are safe in the journal)
             ensure_space(
                 self.path.parent, 4 * size + (16 << 10) * len(_datasets(self.file)), self.path
