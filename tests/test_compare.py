@@ -126,12 +126,12 @@ def test_table_markdown_and_figure(capsys, case_file, tmp_path):
 
 def test_unknown_method_is_a_clear_error(capsys, case_file):
     code, out, err = run_cli(capsys, case_file, "--methods", "lagrange,newmark-magic")
-    assert code == 1 and out == ""
+    assert code == 2 and out == ""  # a usage error
     assert "unknown coupling method 'newmark-magic'" in err
     assert all(name in err for name in METHODS)
     assert len(err.strip().splitlines()) == 1
     code, out, err = run_cli(capsys, case_file, "--reference", "exact")
-    assert code == 1 and "--reference" in err and "lagrange" in err
+    assert code == 2 and "--reference" in err and "lagrange" in err
 
 
 def test_methods_that_cannot_run_the_case_are_skipped_or_refused(capsys, tmp_path):

@@ -87,7 +87,7 @@ def test_set_override_and_its_errors(tmp_path, capsys):
     assert run_cli(tmp_path, GOOD, "--set", "vehicles[0].speed=-3") == 1
     err = capsys.readouterr().err
     assert "vehicles[0].speed: must be > 0 m/s" in err
-    assert run_cli(tmp_path, GOOD, "--set", "novalue") == 1
+    assert run_cli(tmp_path, GOOD, "--set", "novalue") == 2  # a usage error
     assert "KEY=VALUE" in capsys.readouterr().err
 
 

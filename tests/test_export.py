@@ -157,7 +157,7 @@ def test_vbi_export_command(results, tmp_path, capsys):
 
 def test_vbi_export_errors(results, tmp_path, capsys):
     h5 = write_results(results, tmp_path / "run.h5")
-    assert main(["export", str(h5)]) == 1
+    assert main(["export", str(h5)]) == 2  # a usage error
     assert "nothing to do" in capsys.readouterr().err
     assert main(["export", str(h5), "--vtu", str(h5)]) == 1
     assert "is the results file being exported" in capsys.readouterr().err

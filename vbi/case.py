@@ -42,7 +42,7 @@ from vbi.config import (
     set_key,
     validate,
 )
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 from vbi.input import (
     BridgeSpec,
     RoadSpec,
@@ -211,14 +211,18 @@ def apply_overrides(doc: Document, overrides: Sequence[str]) -> Document:
     for item in overrides:
         key, sep, value = item.partition("=")
         if not sep:
-            raise InputError(Problem("--set", (), f"expected KEY=VALUE, got {item!r}"))
+            raise UsageError(Problem("--set", (), f"expected KEY=VALUE, got {item!r}"))
         try:
             path = parse_key_path(key)
         except ValueError as exc:
-            raise InputError(Problem("--set", (), str(exc))) from None
+            raise UsageError(Problem("--set", (), str(exc))) from None
         if isinstance(data, dict):
             data = _inline_reference(doc, data, path)
-        data = set_key(data, path, parse_value(value), doc.source)
+        try:
+            parsed = parse_value(value)
+        except InputError as exc:
+            raise UsageError(exc.problems) from None
+        data = set_key(data, path, parsed, doc.source)
         overridden.add(path)
     return Document(data, doc.source, doc.path, doc.lines, doc.prefix, frozenset(overridden))
 

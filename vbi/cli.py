@@ -3,7 +3,9 @@
 Each subcommand lives in its own module under :mod:`vbi.commands` and provides
 ``register(subparsers)``, which adds its parser and sets ``func(args) -> int``.
 Results and paths go to stdout, logs and progress to stderr. Exit status: 0 ok,
-1 bad input or a failed run, 2 usage error.
+1 bad input or a failed run, 2 usage error (argparse's own, and every
+:class:`~vbi.errors.UsageError` a command raises: an unknown ``--coupling``, ``--methods``,
+``--what``, ``--scheduler``, a malformed ``--set``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import sys
 from collections.abc import Sequence
 
 from vbi import __version__
-from vbi.errors import InputError, RunError
+from vbi.errors import InputError, RunError, UsageError
 
 #: Subcommand modules under vbi.commands, in the order ``vbi --help`` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -28,6 +30,7 @@ COMMANDS: tuple[str, ...] = (
     "vehicle",
     "validate",
     "profile",
+    "list",
 )
 
 
@@ -53,6 +56,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     try:
         return int(args.func(args) or 0)
+    except UsageError as exc:
+        for problem in exc.problems:
+            print(f"error: {problem}", file=sys.stderr)
+        return 2
     except InputError as exc:
         for problem in exc.problems:
             print(f"error: {problem}", file=sys.stderr)

@@ -25,7 +25,7 @@ import numpy as np
 
 from vbi.case import Case
 from vbi.coupling import METHODS
-from vbi.errors import InputError, Problem, RunError
+from vbi.errors import InputError, Problem, RunError, UsageError
 from vbi.results import Results
 
 __all__ = [
@@ -104,18 +104,18 @@ def parse_methods(text: str | Sequence[str] | None, option: str = "--methods") -
 
     Raises
     ------
-    InputError
-        On an empty list or an unknown name (the message lists the known methods).
+    UsageError
+        (an InputError) On an empty list or an unknown name (the message lists the known methods).
     """
     if text is None:
         return tuple(METHODS)
     names = text.split(",") if isinstance(text, str) else list(text)
     names = [n.strip() for n in names if n.strip()]
     if not names:
-        raise InputError(Problem(option, (), f"no method given; known: {', '.join(METHODS)}"))
+        raise UsageError(Problem(option, (), f"no method given; known: {', '.join(METHODS)}"))
     for name in names:
         if name not in METHODS:
-            raise InputError(
+            raise UsageError(
                 Problem(
                     option,
                     (),

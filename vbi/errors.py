@@ -67,6 +67,14 @@ class InputError(Exception):
         return cls(Problem(source, tuple(path), message, line))
 
 
+class UsageError(InputError):
+    """A command-line option used wrongly (an unknown ``--coupling``, a malformed ``--set``).
+
+    An :class:`InputError` (the API raises it to the same callers), but the CLI exits with
+    status 2, the status of a usage error, instead of 1.
+    """
+
+
 class RunError(Exception):
     """A run that could not be completed (e.g. a coupling iteration that did not converge).
 

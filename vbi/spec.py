@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
-from pydantic_core import PydanticCustomError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 __all__ = [
     "Finite",
@@ -27,6 +27,7 @@ __all__ = [
     "PositiveInt",
     "Spec",
     "bad",
+    "with_error",
 ]
 
 
@@ -45,6 +46,27 @@ class Spec(BaseModel):
 def bad(message: str, **context: Any) -> PydanticCustomError:
     """An error to ``raise`` from a validator; ``message`` may use ``{name}`` from context."""
     return PydanticCustomError("vbi", message, context)
+
+
+def with_error(exc: ValidationError, error: PydanticCustomError, value: Any) -> ValidationError:
+    """``exc`` (a field's own errors) with ``error`` added at the field itself.
+
+    For a ``mode="wrap"`` field validator whose check does not depend on the items that
+    failed (the axles' order beside a bad tyre): raise the result, and both are reported in
+    one pass instead of the second only once the first is fixed.
+    """
+    details = [
+        InitErrorDetails(
+            type=PydanticCustomError(
+                e["type"], e["msg"].replace("{", "{{").replace("}", "}}"), e.get("ctx")
+            ),
+            loc=tuple(e["loc"]),
+            input=e.get("input"),
+        )
+        for e in exc.errors(include_url=False)
+    ]
+    details.append(InitErrorDetails(type=error, loc=(), input=value))
+    return ValidationError.from_exception_data(exc.title, details)
 
 
 def _unit(unit: str) -> str:

@@ -29,7 +29,7 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 
 __all__ = [
     "InlineExecutor",
@@ -160,7 +160,7 @@ def parse_scheduler(text: str) -> tuple[str, str | None]:
         host, sep, port = address.rpartition(":")
         if sep and host and port.isdigit():
             return "dask", f"tcp://{address}"
-    raise InputError(
+    raise UsageError(
         Problem(
             "--scheduler",
             (),
@@ -197,7 +197,7 @@ def check_scheduler(scheduler: str, jobs: int | None) -> None:
     """Raise :class:`InputError` now if ``open_pool(scheduler, jobs)`` would refuse them."""
     kind, _ = parse_scheduler(scheduler)
     if jobs is not None and jobs < 1:
-        raise InputError(Problem("-j", (), f"must be a positive number of workers, got {jobs}"))
+        raise UsageError(Problem("-j", (), f"must be a positive number of workers, got {jobs}"))
     if kind != "local":
         _require_dask()
 

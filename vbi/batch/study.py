@@ -323,13 +323,13 @@ def _inline(base: Document, data: dict, cache: dict | None) -> dict:
 # --------------------------------------------------------------------------- validation
 
 
-def _base_document(doc: Document, top: StudyFileSpec) -> Document:
-    if isinstance(top.base, str):
-        p = Path(top.base).expanduser()
+def _base_document(doc: Document, ref: str | dict) -> Document:
+    if isinstance(ref, str):
+        p = Path(ref).expanduser()
         if not p.is_absolute():
             p = doc.base_dir / p
         if not p.is_file():
-            raise doc.error(("base",), f"no case file '{top.base}' (relative to the study file)")
+            raise doc.error(("base",), f"no case file '{ref}' (relative to the study file)")
         base = read_yaml(p)
         if not isinstance(base.data, dict):
             raise base.error((), "expected a case: a mapping with name, bridge, vehicles, ...")
@@ -434,11 +434,24 @@ def study_from(doc: Document) -> Study:
     """Validate a study document (and its base case); every problem is reported."""
     from vbi.checks import case_from_document
 
-    top = validate(StudyFileSpec, doc)
-    _check_run_count(doc, top)
-    base = _base_document(doc, top)
-    case_from_document(base)
     problems: list[Problem] = []
+    top = None
+    try:
+        top = validate(StudyFileSpec, doc)
+        _check_run_count(doc, top)
+    except InputError as exc:
+        problems.extend(exc.problems)
+    # the base case is checked whatever the other keys' faults: both in one report
+    ref = top.base if top is not None else doc.data.get("base")
+    base = None
+    if isinstance(ref, str | dict):
+        try:
+            base = _base_document(doc, ref)
+            case_from_document(base)
+        except InputError as exc:
+            problems.extend(exc.problems)
+    if problems or top is None or base is None:
+        raise InputError(problems)
     cache: dict = {}
     sweep = []
     for key, raw in top.sweep.items():

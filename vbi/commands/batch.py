@@ -107,7 +107,9 @@ def _print_failures(failures: list[tuple[int, str]]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import daf_statistics, load_study, read_table, run_study
+    from vbi.batch.executors import parse_scheduler
 
+    parse_scheduler(args.scheduler)  # a usage error (exit 2) before the study is read
     study = load_study(args.study)
     bar = _Bar(args.progress)
     try:

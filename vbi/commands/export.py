@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from vbi.io.hdf5 import load_results
 
     if not (args.xdmf or args.vtu or args.csv):
-        raise InputError(Problem("vbi export", (), "nothing to do: give --xdmf, --vtu or --csv"))
+        raise UsageError(Problem("vbi export", (), "nothing to do: give --xdmf, --vtu or --csv"))
     source = Path(args.file)
     if args.xdmf:
         _check_target(source, args.xdmf, "--xdmf", Path(args.xdmf + ".h5"))

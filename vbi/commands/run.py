@@ -165,19 +165,19 @@ def run(args: argparse.Namespace) -> int:
     from vbi.errors import RunError
     from vbi.simulate import simulate
 
-    case = load_case(args.case, args.overrides)
     if args.coupling:
         from vbi.coupling import METHODS
-        from vbi.errors import InputError, Problem
+        from vbi.errors import Problem, UsageError
 
         if args.coupling not in METHODS:
-            raise InputError(
+            raise UsageError(
                 Problem(
                     "--coupling",
                     (),
                     f"unknown coupling {args.coupling!r}; expected one of: {', '.join(METHODS)}",
                 )
             )
+    case = load_case(args.case, args.overrides)
     update, close = progress_bar(args.progress)
     try:
         results = simulate(case, coupling=args.coupling, progress=update)

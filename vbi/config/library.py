@@ -17,11 +17,12 @@ _PACKAGE_DIR = Path(__file__).resolve().parent.parent
 _LIBRARIES: dict[str, tuple[Path, ...]] = {
     "bridge": (_PACKAGE_DIR / "data" / "bridges", _PACKAGE_DIR.parent / "bridges"),
     "vehicle": (_PACKAGE_DIR / "vehicle" / "library",),
+    "case": (_PACKAGE_DIR.parent / "cases",),  # the example cases of a checkout or sdist
 }
 
 
 def library_dir(kind: str) -> Path | None:
-    """The directory holding the library of ``kind`` ("bridge", "vehicle"), or None."""
+    """The directory holding the library of ``kind`` ("bridge", "vehicle", "case"), or None."""
     for candidate in _LIBRARIES.get(kind, ()):
         if candidate.is_dir():
             return candidate

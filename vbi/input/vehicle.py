@@ -61,7 +61,7 @@ from vbi.input.vehicle_parts import (
     TrailerSpec,
     TyreSpec,
     check_dimensions,
-    check_order,
+    check_order_wrapped,
 )
 from vbi.spec import Finite, Positive, Spec, bad
 
@@ -256,10 +256,10 @@ class MovingForceSpec(_Described):
     dimensions: Literal[2] = 2
     axles: tuple[ForceAxleSpec, ...]
 
-    @field_validator("axles")
+    @field_validator("axles", mode="wrap")
     @classmethod
-    def _front_to_rear(cls, axles):
-        return check_order(axles)
+    def _front_to_rear(cls, value, handler):
+        return check_order_wrapped(value, handler)
 
 
 TowedVehicle = Annotated[RigidSpec | QuarterCarSpec, Field(discriminator="kind")]

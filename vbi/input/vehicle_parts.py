@@ -7,9 +7,11 @@ validation context (``{"dimensions": 2 | 3}``), so that each error points at its
 
 from __future__ import annotations
 
-from pydantic import Field, ValidationInfo, field_validator
+import math
 
-from vbi.spec import Finite, NonNegative, Positive, Spec, bad
+from pydantic import Field, ValidationError, ValidationInfo, field_validator
+
+from vbi.spec import Finite, NonNegative, Positive, Spec, bad, with_error
 
 __all__ = [
     "ArticulationSpec",
@@ -22,6 +24,7 @@ __all__ = [
     "TyreSpec",
     "check_dimensions",
     "check_order",
+    "check_order_wrapped",
 ]
 
 
@@ -125,20 +128,49 @@ class AxleSpec(Spec):
         return type(total)(k=total.k / 2, c=total.c / 2)
 
 
-def check_order(axles: tuple) -> tuple:
-    if not axles:
-        raise bad("at least one axle is required")
-    for i in range(1, len(axles)):
-        if not axles[i].x < axles[i - 1].x:
-            raise bad(
+def _order_error(xs: list[float | None]):
+    """The error of the first axle not behind the one before it (None where x is unknown)."""
+    for i in range(1, len(xs)):
+        a, b = xs[i - 1], xs[i]
+        if a is not None and b is not None and not b < a:
+            return bad(
                 "axles must be listed front to rear (x strictly decreasing, m): "
                 "axles[{i}].x = {b} is not behind axles[{j}].x = {a}",
                 i=i,
                 j=i - 1,
-                a=f"{axles[i - 1].x:g}",
-                b=f"{axles[i].x:g}",
+                a=f"{a:g}",
+                b=f"{b:g}",
             )
+    return None
+
+
+def check_order(axles: tuple) -> tuple:
+    if not axles:
+        raise bad("at least one axle is required")
+    error = _order_error([a.x for a in axles])
+    if error is not None:
+        raise error
     return axles
+
+
+def _raw_x(item) -> float | None:
+    x = item.get("x") if isinstance(item, dict) else None
+    if isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x):
+        return float(x)
+    return None
+
+
+def check_order_wrapped(value, handler):
+    """A wrap validator of an ``axles`` list: the order is checked on the x values written
+    even when another key of an axle fails, and both errors are reported together."""
+    try:
+        axles = handler(value)
+    except ValidationError as exc:
+        error = _order_error([_raw_x(a) for a in value]) if isinstance(value, list) else None
+        if error is None:
+            raise
+        raise with_error(exc, error, value) from None
+    return check_order(axles)
 
 
 Axles = tuple[AxleSpec, ...]
@@ -152,10 +184,10 @@ class BodySpec(Spec):
     pitch_inertia: Positive("kg m^2") | None = Field(default=None, validate_default=True)
     roll_inertia: Positive("kg m^2") | None = Field(default=None, validate_default=True)
 
-    @field_validator("axles")
+    @field_validator("axles", mode="wrap")
     @classmethod
-    def _front_to_rear(cls, axles):
-        return check_order(axles)
+    def _front_to_rear(cls, value, handler):
+        return check_order_wrapped(value, handler)
 
     @field_validator("pitch_inertia")
     @classmethod

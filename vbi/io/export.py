@@ -167,6 +167,7 @@ def write_vtu(results: Results, path: str | os.PathLike) -> tuple[Path, list[Pat
     points, cells = bridge_mesh(results)
     tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=path.parent))
     try:
+        _umask_mode(tmp)
         names = []
         for k in range(len(results.t_out)):
             name = f"step-{k:06d}.vtu"
@@ -180,6 +181,13 @@ def write_vtu(results: Results, path: str | os.PathLike) -> tuple[Path, list[Pat
     with atomic_path(path) as pvd:
         pvd.write_bytes(_pvd(results.t_out, [f"{folder.name}/{n}" for n in names]))
     return path, [folder / n for n in names]
+
+
+def _umask_mode(directory: Path) -> None:
+    """Give a directory from ``mkdtemp`` (0700) the bits ``mkdir`` would: 0777 less the umask."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(directory, 0o777 & ~umask)
 
 
 def _replace_folder(new: Path, folder: Path) -> None:

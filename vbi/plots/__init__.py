@@ -21,7 +21,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 
 __all__ = ["FIGSIZE", "PLOTTERS", "new_figure", "plot_file", "plotter", "require_matplotlib"]
 
@@ -116,7 +116,7 @@ def plot_file(
     names = list(what) if what else list(module.FIGURES)
     unknown = [n for n in names if n not in module.FIGURES]
     if unknown:
-        raise InputError(
+        raise UsageError(
             Problem(
                 "--what",
                 (),
