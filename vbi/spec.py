@@ -73,23 +73,28 @@ def _unit(unit: str) -> str:
     return f" {unit}" if unit else ""
 
 
-def _number(unit: str, check, text: str):
+def _number(unit: str, check, text: str, bounds: dict[str, float] | None = None):
     def validate(value: float) -> float:
         if not math.isfinite(value) or not check(value):
             raise bad("must be " + text + "{unit}, got {value}", unit=_unit(unit), value=value)
         return float(value)
 
-    return Annotated[float, Field(strict=True), AfterValidator(validate)]
+    # the unit and bounds in the JSON Schema (vbi schema KIND, the reference pages); the
+    # check itself stays in ``validate``, for its message with the unit
+    extra: dict[str, Any] = {**(bounds or {})}
+    if unit:
+        extra["x-unit"] = unit
+    return Annotated[float, Field(strict=True, json_schema_extra=extra), AfterValidator(validate)]
 
 
 def Positive(unit: str = ""):
     """A finite float > 0 in ``unit``."""
-    return _number(unit, lambda v: v > 0, "> 0")
+    return _number(unit, lambda v: v > 0, "> 0", {"exclusiveMinimum": 0})
 
 
 def NonNegative(unit: str = ""):
     """A finite float >= 0 in ``unit``."""
-    return _number(unit, lambda v: v >= 0, ">= 0")
+    return _number(unit, lambda v: v >= 0, ">= 0", {"minimum": 0})
 
 
 def Finite(unit: str = ""):
@@ -100,8 +105,15 @@ def Finite(unit: str = ""):
 def Fraction(low: float = 0.0, high: float = 1.0, *, open_high: bool = False):
     """A float in [low, high] (or [low, high) with ``open_high``), dimensionless."""
     if open_high:
-        return _number("", lambda v: low <= v < high, f"in [{low:g}, {high:g})")
-    return _number("", lambda v: low <= v <= high, f"in [{low:g}, {high:g}]")
+        return _number(
+            "",
+            lambda v: low <= v < high,
+            f"in [{low:g}, {high:g})",
+            {"minimum": low, "exclusiveMaximum": high},
+        )
+    return _number(
+        "", lambda v: low <= v <= high, f"in [{low:g}, {high:g}]", {"minimum": low, "maximum": high}
+    )
 
 
 def _positive_int(value: int) -> int:
@@ -110,4 +122,6 @@ def _positive_int(value: int) -> int:
     return value
 
 
-PositiveInt = Annotated[int, Field(strict=True), AfterValidator(_positive_int)]
+PositiveInt = Annotated[
+    int, Field(strict=True, json_schema_extra={"minimum": 1}), AfterValidator(_positive_int)
+]

@@ -56,6 +56,7 @@ from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
 __all__ = [
+    "ROAD_FORMS",
     "ComponentsRoad",
     "ComponentsTrack",
     "RoadSpec",
@@ -264,6 +265,9 @@ _SINGLE_ROADS: dict[str, type[RoadSpec]] = {
     )
     for name, model in COMPONENTS.items()
 }
+
+#: Every form a road mapping may take (one profile of each type, components, two tracks).
+ROAD_FORMS: tuple[type[RoadSpec], ...] = (*_SINGLE_ROADS.values(), ComponentsRoad, TwoTrackRoad)
 
 _NO_FORM = (
     "expected 'profile: TYPE' (" + ", ".join(_NAMES) + "), 'components: [...]', "
