@@ -159,3 +159,18 @@ def test_validate_reports_repeats_and_a_missing_base_together(tmp_path, capsys):
     assert len(err) == 2, err
     assert "repeats: must be a positive integer, got 0 (line 5)" in err[0]
     assert "base: no case file 'nothere.yaml'" in err[1]
+
+
+def test_one_distribution_name_in_every_install_hint():
+    """``vbi`` on PyPI is another project: every hint installs vbi-sim, the name in
+    pyproject.toml (the import package and the command stay vbi)."""
+    import tomllib
+
+    from vbi.errors import DISTRIBUTION, install_hint
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    assert project["name"] == DISTRIBUTION and project["scripts"] == {"vbi": "vbi.cli:main"}
+    assert install_hint("plot") == "pip install 'vbi-sim[plot]'"
+    texts = [p.read_text() for p in (ROOT / "vbi").rglob("*.py")]
+    texts += [(ROOT / "README.md").read_text(), *(p.read_text() for p in ROOT.glob("docs/*.md"))]
+    assert not any("install 'vbi[" in t or "install vbi[" in t for t in texts)

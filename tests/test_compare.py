@@ -156,7 +156,7 @@ def test_figures_without_matplotlib_are_a_clear_error(capsys, case_file, tmp_pat
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
     code, out, err = run_cli(capsys, case_file, "--plot", tmp_path / "f.png")
     assert code == 1 and out == ""
-    assert "pip install 'vbi[plot]'" in err
+    assert "pip install 'vbi-sim[plot]'" in err
     report = tmp_path / "r.md"
     code, out, err = run_cli(capsys, case_file, "--methods", "lagrange", "-o", report)
     assert code == 0 and "report without figure" in out

@@ -155,7 +155,7 @@ def test_missing_matplotlib_names_the_extra(results_file, monkeypatch, capsys):
     assert main(["plot", str(results_file)]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
-        "error: matplotlib: not installed; plots need the plot extra: pip install 'vbi[plot]'"
+        "error: matplotlib: not installed; plots need the plot extra: pip install 'vbi-sim[plot]'"
     ]
 
 

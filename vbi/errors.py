@@ -7,6 +7,15 @@ from dataclasses import dataclass
 
 Path = tuple[str | int, ...]
 
+#: The distribution's name on PyPI (``pip install vbi-sim``); the import package and the
+#: command stay ``vbi`` (the name ``vbi`` on PyPI belongs to an unrelated project).
+DISTRIBUTION = "vbi-sim"
+
+
+def install_hint(extra: str) -> str:
+    """The command that installs an optional extra: ``pip install 'vbi-sim[plot]'``."""
+    return f"pip install '{DISTRIBUTION}[{extra}]'"
+
 
 def format_path(path: Sequence[str | int]) -> str:
     """Render a key path the way a user writes it: ``vehicles[0].axles[2].tyre.k``."""

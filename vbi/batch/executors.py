@@ -8,7 +8,7 @@
 =====================  ===============================================================
 
 ``local`` with one worker runs the batches in this process (no pool to start). Dask is an
-optional extra (``pip install 'vbi[dask]'``), imported only when asked for.
+optional extra (``pip install 'vbi-sim[dask]'``), imported only when asked for.
 
 A local pool never outlives its batch: when the block that uses it raises (or is
 interrupted), pending batches are cancelled and the worker processes terminated; and every
@@ -178,7 +178,7 @@ def _require_dask():
                 "--scheduler",
                 (),
                 "Dask is not installed; the Dask schedulers need the dask extra: "
-                "pip install 'vbi[dask]'",
+                "pip install 'vbi-sim[dask]'",
             )
         ) from None
     return distributed

@@ -71,7 +71,8 @@ def _matplotlib():
             Problem(
                 "--plot",
                 (),
-                "matplotlib is not installed; figures need the plot extra: pip install 'vbi[plot]'",
+                "matplotlib is not installed; figures need the plot extra: "
+                "pip install 'vbi-sim[plot]'",
             )
         ) from None
     return matplotlib

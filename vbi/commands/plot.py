@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Draw the figures of a results file (HDF5 from vbi run or vbi batch). "
         "Without -o, one PNG per figure next to the file, named FILE-STEM-NAME.png. Figures "
         f"of a crossing: {names}. Figures of a study: {study}. Needs matplotlib: "
-        "pip install 'vbi[plot]'.",
+        "pip install 'vbi-sim[plot]'.",
     )
     p.add_argument("file", metavar="FILE", help="results file of a crossing or a study (HDF5)")
     p.add_argument(

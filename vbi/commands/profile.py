@@ -216,7 +216,7 @@ def _plot(path: Path, x: np.ndarray, z: list[np.ndarray], title: str) -> None:
         import matplotlib.pyplot as plt
     except ImportError:
         raise InputError.at(
-            str(path), (), "plotting needs matplotlib: pip install 'vbi[plot]'"
+            str(path), (), "plotting needs matplotlib: pip install 'vbi-sim[plot]'"
         ) from None
     fig, ax = plt.subplots(figsize=(9, 3.5), layout="constrained")
     labels = ["elevation"] if len(z) == 1 else ["left track", "right track"]

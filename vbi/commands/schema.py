@@ -25,7 +25,7 @@ from typing import Any, Union
 #: The kinds of input file with a schema, in the order the docs list them.
 SCHEMA_KINDS: tuple[str, ...] = ("case", "bridge", "vehicle", "road", "study")
 #: Where the published schemas live, relative to the documentation site's root.
-PUBLISHED = "_static/schema/{kind}.schema.json"
+PUBLISHED = "schema/{kind}.schema.json"
 _DIALECT = "https://json-schema.org/draft/2020-12/schema"
 
 

@@ -42,7 +42,7 @@ def require_matplotlib() -> ModuleType:
             Problem(
                 "matplotlib",
                 (),
-                "not installed; plots need the plot extra: pip install 'vbi[plot]'",
+                "not installed; plots need the plot extra: pip install 'vbi-sim[plot]'",
             )
         ) from None
     return matplotlib
