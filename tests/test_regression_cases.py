@@ -8,6 +8,10 @@ must be explained (and the baselines re-frozen) in the same commit.
 
 Re-frozen for issue 12: moments now come from element end forces (exact statics) and the
 summaries gain the shear DAF; deflections, accelerations and contact forces did not move.
+
+Re-frozen for issue 16, ``3d-truck-two-tracks.yaml`` alone: the case is now what its header
+always said (a coherent class C pair with a 30 mm step under the right track, written with
+the new ``track: right`` of a component), no longer independent tracks with a 15 mm bump.
 """
 
 from __future__ import annotations

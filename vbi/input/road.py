@@ -245,6 +245,14 @@ class TwoTrackRoad(RoadSpec):
             getattr(t, "envelope", None) is not None for t in (self.left, self.right)
         ):
             raise bad("give 'envelope' for the road or for each track, not both")
+        for path, component in self.components_with_paths():
+            if getattr(component, "track", None) is not None:
+                raise bad(
+                    "'track' is for a road whose tracks are alike; here the component "
+                    "already lies under {side}: remove 'track' from {where}",
+                    side=path[0],
+                    where=".".join(str(p) for p in path),
+                )
         return self
 
     def track_plans(self) -> tuple[TrackPlan, ...]:

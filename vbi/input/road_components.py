@@ -109,6 +109,11 @@ class Iso8608Spec(Spec):
         return self
 
 
+#: ``track:`` of a deterministic component of a road whose tracks are alike: under the left
+#: or the right wheel track only (a 3D vehicle's; a planar vehicle runs on the left track).
+OneTrack = Literal["left", "right"] | None
+
+
 class HarmonicSpec(Spec):
     """r = a sin(2π (x − x_ref)/λ + φ) on [from, to]."""
 
@@ -118,6 +123,7 @@ class HarmonicSpec(Spec):
     phase: Finite("rad") = 0.0
     start: Finite("m") | None = Field(None, alias="from")
     end: Finite("m") | None = Field(None, alias="to")
+    track: OneTrack = None
 
     @field_validator("end")
     @classmethod
@@ -134,6 +140,7 @@ class StepSpec(Spec):
     profile: Literal["step"]
     at: Finite("m")
     height: Finite("m")
+    track: OneTrack = None
 
 
 class RampSpec(Spec):
@@ -143,6 +150,7 @@ class RampSpec(Spec):
     at: Finite("m")
     length: Positive("m")
     height: Finite("m")
+    track: OneTrack = None
 
 
 class BumpSpec(Spec):
@@ -152,6 +160,7 @@ class BumpSpec(Spec):
     at: Finite("m")
     length: Positive("m")
     height: Finite("m")
+    track: OneTrack = None
 
 
 class PotholeSpec(Spec):
@@ -161,6 +170,7 @@ class PotholeSpec(Spec):
     at: Finite("m")
     length: Positive("m")
     depth: Positive("m")
+    track: OneTrack = None
 
 
 class PlankSpec(Spec):
@@ -171,6 +181,7 @@ class PlankSpec(Spec):
     length: Positive("m")
     ends: Literal["both", "entry", "exit"] = "both"
     offset: Finite("m") = 0.0
+    track: OneTrack = None
 
 
 class FileSpec(Spec):

@@ -54,8 +54,18 @@ class BuildContext:
 def component_profiles(
     component: Any, ctx: BuildContext, seed: np.random.SeedSequence | None
 ) -> tuple[Profile, ...]:
-    """The profile(s) of one component: one shared by all tracks, or (left, right)."""
-    return _BUILDERS[component.profile](component, ctx, seed)
+    """The profile(s) of one component: one shared by all tracks, or (left, right).
+
+    A component with ``track: left`` or ``track: right`` lies under that track alone (the
+    other gets none of it); on a road of one track (planar vehicles) that track is the left.
+    """
+    profiles = _BUILDERS[component.profile](component, ctx, seed)
+    track = getattr(component, "track", None)
+    if track is None:
+        return profiles
+    if ctx.n_variants == 1:
+        return profiles if track == "left" else (Zero(),)
+    return (profiles[0], Zero()) if track == "left" else (Zero(), profiles[0])
 
 
 def _smooth(spec, ctx, seed) -> tuple[Profile, ...]:

@@ -210,8 +210,10 @@ def _plan_variants(plan, ctx: BuildContext, entropy, counter) -> list[Surface]:
 
 def track_count(spec: Any, base_dir: str | Path | None = None) -> int:
     """Number of distinct wheel tracks ``spec`` defines: 2 for left/right tracks, a coherent
-    random pair or a two-track measured file; else 1."""
+    random pair, a component under one track or a two-track measured file; else 1."""
     if len(spec.track_plans()) == 2 or spec.coherence_spec is not None:
+        return 2
+    if any(getattr(c, "track", None) is not None for _, c in spec.components_with_paths()):
         return 2
     base = Path(base_dir) if base_dir is not None else None
     for _, c in spec.components_with_paths():
