@@ -174,3 +174,28 @@ def test_one_distribution_name_in_every_install_hint():
     texts = [p.read_text() for p in (ROOT / "vbi").rglob("*.py")]
     texts += [(ROOT / "README.md").read_text(), *(p.read_text() for p in ROOT.glob("docs/*.md"))]
     assert not any("install 'vbi[" in t or "install vbi[" in t for t in texts)
+
+
+def test_readme_case_example_is_valid_and_shows_every_default(tmp_path):
+    """The README's case block is a valid case listing every key of the case, its solver and
+    output sections and its vehicle entries, each at its default."""
+    from vbi.case import CaseFileSpec, OutputSpec, SolverSpec, VehicleEntrySpec
+    from vbi.config import read_yaml
+
+    text = (ROOT / "README.md").read_text()
+    start = text.index("```yaml\nname: my-crossing") + len("```yaml\n")
+    path = tmp_path / "readme.yaml"
+    path.write_text(text[start : text.index("```", start)])
+    assert main(["validate", str(path)]) == 0
+    data = read_yaml(path).data
+    for model, written in (
+        (CaseFileSpec, data),
+        (SolverSpec, data["solver"]),
+        (OutputSpec, data["output"]),
+        (VehicleEntrySpec, data["vehicles"][0]),
+    ):
+        for name, field in model.model_fields.items():
+            assert name in written, f"{model.__name__}.{name} missing from the README"
+            if not field.is_required() and name not in ("solver", "output", "road"):
+                default = field.get_default(call_default_factory=True)
+                assert written[name] == default, (model.__name__, name)
