@@ -86,7 +86,7 @@ def test_lift_off_is_detected_reported_and_warned():
     assert any("lift-off" in w for w in res.warnings)
     assert res.summary()["lift_off"] is True
     (first, *_) = res.summary()["lift_off_events"]
-    assert first["wheel"] == "v0-a0" and first["on_bridge"] is True
+    assert first["wheel"] == "v1-a1" and first["on_bridge"] is True
     assert first["t_start_s"] == pytest.approx(event.t_start)
     smooth = simulate(make_case(vehicles=QC, solver={"dt": 2e-3}))
     assert not smooth.lift_off and smooth.summary()["lift_off"] is False

@@ -125,11 +125,11 @@ def test_csv_tables_have_units_and_exact_values(results, tmp_path):
     n_w = len(results.wheels)
     assert len(header) == 1 + 5 * n_w
     assert header[1:6] == [
-        "v0-a0 x [m]",
-        "v0-a0 on bridge [1]",
-        "v0-a0 contact force [N]",
-        "v0-a0 static force [N]",
-        "v0-a0 road elevation [m]",
+        "v1-a1 x [m]",
+        "v1-a1 on bridge [1]",
+        "v1-a1 contact force [N]",
+        "v1-a1 static force [N]",
+        "v1-a1 road elevation [m]",
     ]
     for i in range(n_w):
         np.testing.assert_array_equal(values[:, 1 + 5 * i], results.wheel_x[:, i])

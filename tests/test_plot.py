@@ -105,11 +105,11 @@ def test_figures_show_the_results(results):
     np.testing.assert_allclose(top.lines[0].get_ydata(), 1e3 * s.deflection)  # mm
     np.testing.assert_allclose(top.lines[1].get_ydata(), 1e3 * s.deflection_static)
     np.testing.assert_allclose(bottom.lines[0].get_xdata(), results.wheel_x[:, 0])
-    assert top.get_ylabel() == "deflection [mm]" and top.get_xlabel() == "time t [s]"
+    assert top.get_ylabel() == "deflection (mm)" and top.get_xlabel() == "time (s)"
     assert top.get_legend() is not None
     contact = draw(results, "contact").axes[0]
     np.testing.assert_allclose(contact.lines[0].get_ydata(), 1e-3 * results.contact_force[:, 0])
-    assert contact.get_ylabel() == "contact force [kN]"
+    assert contact.get_ylabel() == "force (kN)" and contact.get_title() == "vehicle 1, axle 1"
     env = draw(results, "envelope").axes
     np.testing.assert_allclose(
         env[0].lines[1].get_ydata(), 1e3 * results.envelope["deflection"].static_min
@@ -119,7 +119,7 @@ def test_figures_show_the_results(results):
     np.testing.assert_allclose(
         env[1].lines[0].get_ydata(), 1e-3 * results.envelope["moment"].static_max
     )
-    assert env[1].get_ylabel() == "moment [kN m]" and env[2].get_ylabel() == "shear [kN]"
+    assert env[1].get_ylabel() == "moment (kN m)" and env[2].get_ylabel() == "shear (kN)"
     road = draw(results, "road").axes[0]
     x, z = road.lines[0].get_data()
     assert np.all(np.diff(x) > 0)  # one profile, sorted, repeats dropped
@@ -127,11 +127,16 @@ def test_figures_show_the_results(results):
     assert z[i] == pytest.approx(1e3 * results.road_elevation[-1, 0], abs=0)
 
 
-def test_vehicle_figure_of_a_moving_force(tmp_path):
+def test_no_vehicle_figure_for_moving_forces_nor_road_figure_for_a_smooth_road(tmp_path):
     force = {"kind": "moving-force", "axles": [{"x": 0.0, "load": 1.0e5}]}
     path = write_results(_crossing(force), tmp_path / "force.h5")
-    (png,) = plot_file(path, what=["vehicle"])
-    assert png_size(png) == (WIDTH, HEIGHT)
+    written = [p.name for p in plot_file(path)]
+    assert written == ["force-deflection.png", "force-moment.png", "force-contact.png",
+                       "force-envelope.png"]  # fmt: skip
+    with pytest.raises(InputError, match="no vehicle figure: the vehicles have no degrees"):
+        plot_file(path, what=["vehicle"])
+    with pytest.raises(InputError, match="no road figure: the road is smooth"):
+        plot_file(path, what=["road"])
 
 
 def test_vbi_plot_command(results_file, capsys):
@@ -172,7 +177,7 @@ def test_files_are_dispatched_on_their_kind(tmp_path, monkeypatch):
         fig, (ax,) = new_figure()
         ax.plot([0, 1], [0, 1], label="study")
         ax.legend()
-        return {name: fig for name in what}
+        return {name: fig for name in (what or ["daf"])}  # None: every figure
 
     fake = types.ModuleType("fake_survey_plots")
     fake.FIGURES, fake.figures = {"daf": "DAF against speed"}, figures

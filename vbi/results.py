@@ -200,7 +200,12 @@ class SensorResult:
 
 @dataclass(frozen=True)
 class WheelInfo:
-    """Which wheel: vehicle index, axle index (front to rear), side ("left"/"right"/None)."""
+    """Which wheel: vehicle index, axle index (front to rear), side ("left"/"right"/None).
+
+    The indices are 0-based (as in the JSON summaries); what people read is numbered from 1:
+    ``label`` (``v1-a2-left``, the wheel's name in files and warnings) and ``name``
+    (``vehicle 1, axle 2, left``, in figures).
+    """
 
     vehicle: int
     axle: int
@@ -210,7 +215,12 @@ class WheelInfo:
     @property
     def label(self) -> str:
         side = f"-{self.side}" if self.side else ""
-        return f"v{self.vehicle}-a{self.axle}{side}"
+        return f"v{self.vehicle + 1}-a{self.axle + 1}{side}"
+
+    @property
+    def name(self) -> str:
+        side = f", {self.side}" if self.side else ""
+        return f"vehicle {self.vehicle + 1}, axle {self.axle + 1}{side}"
 
 
 @dataclass(frozen=True)

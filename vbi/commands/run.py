@@ -126,7 +126,7 @@ def print_summary(summary: dict, out: Path | None) -> None:
         side = w["side"] or ""
         lo = "-" if w["min_n"] is None else w["min_n"] / 1e3
         hi = "-" if w["max_n"] is None else w["max_n"] / 1e3
-        rows.append([w["vehicle"], w["axle"], side, w["static_n"] / 1e3, lo, hi])
+        rows.append([w["vehicle"] + 1, w["axle"] + 1, side, w["static_n"] / 1e3, lo, hi])
     print(
         format_table(
             ["vehicle", "axle", "side", "static [kN]", "min on bridge [kN]", "max on bridge [kN]"],

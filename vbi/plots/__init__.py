@@ -7,6 +7,8 @@ each kind to the module that draws it, so that ``vbi plot FILE`` serves crossing
 
     FIGURES: dict[str, str]                      # figure name -> one-line description
     figures(path, what) -> dict[str, Figure]     # the requested figures of the file
+                                                 # (what=None: every one with something
+                                                 # to show)
 
 matplotlib is imported only when a figure is drawn; figures are made without pyplot, so
 drawing never changes the interactive backend of the calling program.
@@ -48,15 +50,16 @@ def require_matplotlib() -> ModuleType:
     return matplotlib
 
 
-def new_figure(rows: int = 1, sharex: bool = False) -> tuple[Any, list[Any]]:
-    """A :class:`matplotlib.figure.Figure` on an Agg canvas with ``rows`` stacked axes."""
+def new_figure(rows: int = 1, sharex: bool = False, cols: int = 1) -> tuple[Any, list[Any]]:
+    """A :class:`matplotlib.figure.Figure` on an Agg canvas with ``rows`` x ``cols`` axes
+    (listed row by row)."""
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0]
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False).ravel()
     for ax in axes:
         ax.grid(True, alpha=0.3)
     return fig, list(axes)
@@ -124,9 +127,11 @@ def plot_file(
             )
         )
     names = list(dict.fromkeys(names))
+    _check_formats(_targets(Path(path), names, _path(out)))
+    # without --what, each plotter draws the figures that have something to show
+    figures = module.figures(path, names if what else None)
+    names = list(figures)
     targets = _targets(Path(path), names, _path(out))
-    _check_formats(targets)
-    figures = module.figures(path, names)
     written = []
     for name, target in zip(names, targets, strict=True):
         target.parent.mkdir(parents=True, exist_ok=True)

@@ -119,11 +119,11 @@ def _draw_histogram(table: StudyTable, fig, axes) -> None:
 _DRAW = {"daf": _draw_daf, "histogram": _draw_histogram}
 
 
-def figures(path: str | os.PathLike, what: Sequence[str]) -> dict[str, Any]:
-    """The figures ``what`` of the study file at ``path``."""
+def figures(path: str | os.PathLike, what: Sequence[str] | None) -> dict[str, Any]:
+    """The figures ``what`` (None: all) of the study file at ``path``."""
     table = read_table(path)
     out = {}
-    for name in what:
+    for name in what if what is not None else FIGURES:
         fig, axes = new_figure(2)
         _DRAW[name](table, fig, axes)
         out[name] = fig
