@@ -1,5 +1,6 @@
-"""``vbi modes BRIDGE [-n N] [--json] [--export FILE]``: natural frequencies of a bridge, and
-its modes written as a mode file (docs/modal.md)."""
+"""``vbi modes BRIDGE [-n N] [--json] [--export FILE] [--plot FIG.png] [--csv OUT.csv]``:
+natural frequencies of a bridge, its mode shapes drawn or tabulated along the deck, and its
+modes written as a mode file (docs/modal.md)."""
 
 from __future__ import annotations
 
@@ -40,7 +41,80 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="write the n modes as a mode file (.xdmf or .vtu) and a kind: modal bridge YAML "
         "beside it (docs/modal.md)",
     )
+    p.add_argument(
+        "--plot",
+        metavar="FIG.png",
+        help="draw the n mode shapes along the bridge (one panel per mode; plot extra)",
+    )
+    p.add_argument(
+        "--csv",
+        metavar="OUT.csv",
+        help="the n mode shapes along the bridge: x, y and one column per mode, each scaled "
+        "to a largest deflection of 1",
+    )
     p.set_defaults(func=run)
+
+
+#: Points along the bridge at which mode shapes are drawn and tabulated.
+SHAPE_POINTS = 401
+#: Panels drawn at most (the first modes).
+MAX_PANELS = 12
+
+
+def mode_shapes(bridge, modes) -> tuple[np.ndarray, np.ndarray]:
+    """Points (n, 2) along the deck's centre line and the deflection of every mode there,
+    (n, modes), each mode scaled to a largest |deflection| of 1 and its largest value
+    positive."""
+    ext = bridge.extent
+    x = np.linspace(ext.x_min, ext.x_max, SHAPE_POINTS)
+    points = np.column_stack([x, np.full_like(x, 0.5 * (ext.y_min + ext.y_max))])
+    w = bridge.operator(points, "deflection") @ modes.shapes
+    w = np.asarray(w, float).reshape(len(x), -1)
+    peak = w[np.argmax(np.abs(w), axis=0), np.arange(w.shape[1])]
+    return points, w / np.where(peak == 0, 1.0, peak)
+
+
+def _write_csv(path: str, points: np.ndarray, w: np.ndarray, freqs) -> None:
+    from pathlib import Path
+
+    from vbi.io.atomic import atomic_path
+
+    header = ["x [m]", "y [m]"] + [f"mode {k + 1} ({f:.4g} Hz) [1]" for k, f in enumerate(freqs)]
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(target) as tmp, tmp.open("w", encoding="utf-8") as f:
+        f.write(", ".join(header) + "\n")
+        np.savetxt(f, np.column_stack([points, w]), fmt="%.10g", delimiter=", ")
+
+
+def _plot(path: str, name: str, points: np.ndarray, w: np.ndarray, freqs) -> None:
+    from pathlib import Path
+
+    from vbi.io.atomic import atomic_path
+    from vbi.plots import new_figure
+
+    n = min(w.shape[1], MAX_PANELS)
+    rows, cols = (n, 1) if n <= 3 else (-(-n // 2), 2)
+    fig, axes = new_figure(rows, True, cols=cols)
+    x = points[:, 0]
+    for k, ax in enumerate(axes[:n]):
+        ax.plot(x, w[:, k], color="C0", lw=1.4)
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.set_title(f"mode {k + 1}: {freqs[k]:.4g} Hz", fontsize="medium")
+        ax.set_ylim(-1.15, 1.15)
+    for ax in axes[n:]:
+        ax.remove()
+    for ax in axes[:n][-cols:]:
+        ax.set_xlabel("position along the bridge (m)")
+        ax.xaxis.set_tick_params(labelbottom=True)
+    for ax in axes[:n][::cols]:
+        ax.set_ylabel("shape (scaled)")
+    more = f" (the first {n} of {w.shape[1]})" if w.shape[1] > n else ""
+    fig.suptitle(f"{name}: mode shapes{more}")
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(target) as tmp:
+        fig.savefig(tmp, format=target.suffix.lstrip(".").lower() or "png")
 
 
 def _summary(args: argparse.Namespace) -> dict:
@@ -70,6 +144,18 @@ def _summary(args: argparse.Namespace) -> dict:
                 Problem("--export", (), f"cannot write {args.export}: {exc}")
             ) from None
         out["exported"] = list(files)
+    if args.plot or args.csv:
+        points, w = mode_shapes(bridge, modes)
+        try:
+            if args.csv:
+                _write_csv(args.csv, points, w, modes.frequencies_hz)
+                out.setdefault("exported", []).append(args.csv)
+            if args.plot:
+                _plot(args.plot, bridge.name, points, w, modes.frequencies_hz)
+                out.setdefault("exported", []).append(args.plot)
+        except OSError as exc:
+            problem = Problem(exc.filename or "vbi modes", (), exc.strerror or str(exc))
+            raise InputError(problem) from None
     return out
 
 

@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
         _write_csv(Path(args.csv), x, z)
         print(f"wrote {args.csv}", file=paths)
     if args.plot:
-        _plot(Path(args.plot), x, z, args.file)
+        _plot(Path(args.plot), x, z, _title(doc, args.file, spec), tracks)
         print(f"wrote {args.plot}", file=paths)
     if args.json:
         print_json(
@@ -208,35 +208,46 @@ def _write_csv(path: Path, x: np.ndarray, z: list[np.ndarray]) -> None:
         raise InputError.at(str(path), (), f"cannot write: {exc.strerror}") from None
 
 
-def _plot(path: Path, x: np.ndarray, z: list[np.ndarray], title: str) -> None:
-    try:
-        import matplotlib
+def _title(doc: Document, file: str, spec) -> str:
+    """The figure's title: the file's ``name`` (else its stem) and the ISO 8608 classes."""
+    name = doc.data.get("name") if isinstance(doc.data, dict) else None
+    classes = sorted(
+        {
+            str(c.road_class)
+            for _, c in spec.components_with_paths()
+            if getattr(c, "road_class", None)
+        }
+    )
+    note = f", ISO 8608 class {' and '.join(classes)}" if classes else ""
+    return f"{name or Path(file).stem}: road profile{note}"
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
+
+def _plot(path: Path, x: np.ndarray, z: list[np.ndarray], title: str, tracks) -> None:
+    from vbi.plots import new_figure, require_matplotlib
+
+    try:
+        require_matplotlib()
+    except InputError:
         raise InputError.at(
             str(path), (), "plotting needs matplotlib: pip install 'vbi-sim[plot]'"
         ) from None
-    fig, ax = plt.subplots(figsize=(9, 3.5), layout="constrained")
-    labels = ["elevation"] if len(z) == 1 else ["left track", "right track"]
-    for zk, label in zip(z, labels, strict=True):
-        ax.plot(x, 1000 * zk, lw=0.8, label=label)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("elevation [mm]")
-    ax.set_title(title)
-    if len(z) > 1:
-        ax.legend()
+    fig, (ax,) = new_figure()
+    labels = ["road"] if len(z) == 1 else ["left track", "right track"]
+    for zk, label, t in zip(z, labels, tracks, strict=True):
+        iri = "IRI n/a" if t["iri_m_per_km"] is None else f"IRI {t['iri_m_per_km']:.3g} m/km"
+        ax.plot(x, 1000 * zk, lw=0.8, label=f"{label}: RMS {1000 * t['rms_m']:.3g} mm, {iri}")
+    ax.set_xlabel("position x (m)")
+    ax.set_ylabel("elevation (mm)")
+    fig.suptitle(title)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.12), fontsize="small", ncols=2)
     try:
-        fig.savefig(path, dpi=150)
+        fig.savefig(path)
     except OSError as exc:
         raise InputError.at(str(path), (), f"cannot write: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
 
 
 def _report(args, road, tracks) -> None:
-    names = ["track 0"] if len(tracks) == 1 else ["left (0)", "right (1)"]
+    names = ["road"] if len(tracks) == 1 else ["left", "right"]
     rows = [
         [name, 1000 * t["rms_m"], "n/a" if t["iri_m_per_km"] is None else t["iri_m_per_km"]]
         for name, t in zip(names, tracks, strict=True)
