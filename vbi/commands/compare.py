@@ -127,14 +127,14 @@ def overlay_figure(comparison):
             bottom.semilogy(
                 r.t, np.maximum(df, tiny), color=f"C{k}", lw=0.8, ls=":", label=f"{name} force"
             )
-    top.set_ylabel(f"deflection at {sensor.name} [mm]")
-    middle.set_ylabel("contact force [kN]")
-    bottom.set_ylabel(f"|difference| / peak of {comparison.reference}")
-    bottom.set_xlabel("time t [s]")
+    top.set_ylabel(f"deflection at {sensor.name} (mm)")
+    middle.set_ylabel("contact force (kN)")
+    bottom.set_ylabel(f"difference / peak of\n{comparison.reference} (relative)")
+    bottom.set_xlabel("time (s)")
     for ax in (top, middle, bottom):
         ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc="best", fontsize="small", ncol=2)
+        if ax.get_legend_handles_labels()[0]:  # beside the axes, never over the histories
+            ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
     fig.suptitle(f"{comparison.case_name}: coupling methods (reference {comparison.reference})")
     return fig
 

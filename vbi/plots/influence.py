@@ -23,8 +23,8 @@ def plot_influence(line: dict, path: str | os.PathLike) -> None:
     ax.axhline(0.0, color="0.5", lw=0.8)
     ax.axvline(line["at_m"], color="0.5", ls=":", lw=1)
     ax.set_xlim(x[0], x[-1])
-    ax.set_xlabel("position of the unit downward force x [m]")
-    ax.set_ylabel(f"{line['quantity']} [{line['units']}]")
+    ax.set_xlabel("position of the unit downward force (m)")
+    ax.set_ylabel(f"{line['quantity']} ({line['units']})")
     fig.suptitle(f"{line['bridge']}: influence line of the {line['description']} at "
                  f"x = {line['at_m']:g} m")  # fmt: skip
     target = Path(path)
