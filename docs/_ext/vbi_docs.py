@@ -89,10 +89,38 @@ def _num(node: dict[str, Any]) -> str:
     return text
 
 
+#: The definitions of the page being written (set by :func:`input_page`).
+_DEFS: dict[str, Any] = {}
+#: Extra keys of the road and track models made from a profile component (vbi.input.road).
+_FORM_KEYS = {"Road": "`seed`, `envelope`, `coherence`", "Track": "`envelope`"}
+
+
+def _alias(name: str) -> tuple[str, str] | None:
+    """(component definition, extra keys) of a road or track form made from a component."""
+    m = re.fullmatch(r"(\w+?)(Road|Track)", name)
+    if m and f"{m.group(1)}Spec" in _DEFS and m.group(1) != "Components":
+        return f"{m.group(1)}Spec", _FORM_KEYS[m.group(2)]
+    return None
+
+
+def _target(name: str) -> str:
+    """The definition a reference is documented under (a form: its component)."""
+    alias = _alias(name)
+    return alias[0] if alias else name
+
+
 def _type(node: dict[str, Any], kind: str) -> str:
     """A schema node as words, references as links to their sections."""
     if "$ref" in node:
         name = node["$ref"].rsplit("/", 1)[-1]
+        if name.endswith("File"):  # another kind of file: its own page
+            other = name.removesuffix("File").lower()
+            return f"a {{ref}}`{other} <ref-{other}>` mapping"
+        alias = _alias(name)
+        if alias:
+            return (
+                f"{{ref}}`{_title(alias[0])} <{_label(kind, alias[0])}>` profile (with {alias[1]})"
+            )
         return f"{{ref}}`{_title(name)} <{_label(kind, name)}>`"
     if "const" in node:
         return f"`{json.dumps(node['const'])}`"
@@ -171,6 +199,53 @@ def _prose(text: str) -> str:
     return md.strip()
 
 
+def _attributes(text: str) -> dict[str, str]:
+    """Key -> description from the numpy-style ``Attributes`` (or ``Parameters``) section of
+    a model's docstring: ``E : float`` then its indented description."""
+    lines = text.splitlines()
+    out: dict[str, str] = {}
+    inside, key = False, None
+    for i, line in enumerate(lines):
+        if i + 1 < len(lines) and re.fullmatch(r"-{3,}", lines[i + 1].strip()):
+            inside = line.strip() in ("Attributes", "Parameters")
+            key = None
+            continue
+        if not inside or re.fullmatch(r"-{3,}", line.strip()):
+            continue
+        head = re.match(r"^(\w+(?:, \w+)*)\s*:", line)
+        if head and not line.startswith(" "):
+            key = head.group(1).split(", ")
+            for k in key:
+                out[k] = ""
+        elif key and line.strip():
+            for k in key:
+                out[k] = (out[k] + " " + line.strip()).strip()
+    return {k: _prose(v) for k, v in out.items() if v}
+
+
+def _unit_of(prop: dict[str, Any]) -> str | None:
+    for node in [prop, *prop.get("anyOf", [])]:
+        if "x-unit" in node:
+            return node["x-unit"]
+    return None
+
+
+def _page_descriptions(defs: dict[str, Any]) -> dict[tuple[str, str | None], str]:
+    """(key, unit) -> the description some model of the page gives it: for the models that
+    inherit a key without re-describing it (a segment's section properties)."""
+    out: dict[tuple[str, str | None], str] = {}
+    for node in defs.values():
+        described = _attributes(node.get("description", ""))
+        for key, prop in node.get("properties", {}).items():
+            if key in described:
+                out.setdefault((key, _unit_of(prop)), described[key])
+    return out
+
+
+#: Filled per page by :func:`input_page`: descriptions shared between the page's models.
+_SHARED: dict[tuple[str, str | None], str] = {}
+
+
 def _section(kind: str, name: str, node: dict[str, Any], heading: str) -> list[str]:
     out = [f"({_label(kind, name)})=", f"{heading} {_title(node.get('title', name))}", ""]
     if node.get("description"):
@@ -187,13 +262,15 @@ def _section(kind: str, name: str, node: dict[str, Any], heading: str) -> list[s
     if not props:
         return out
     required = set(node.get("required", []))
-    out += ["| key | type | default |", "|---|---|---|"]
+    described = _attributes(node.get("description", ""))
+    out += ["| key | type | default | what it is |", "|---|---|---|---|"]
     for key, prop in props.items():
         text = _type(prop, kind)
-        if prop.get("description") and "$ref" not in prop and "anyOf" not in prop:
-            text += f" — {prop['description']}"
+        what = described.get(key, "") or _SHARED.get((key, _unit_of(prop)), "")
+        if not what and prop.get("description") and "$ref" not in prop and "anyOf" not in prop:
+            what = prop["description"]
         default = "**required**" if key in required else _default(prop)
-        out.append(f"| `{key}` | {_esc(text)} | {_esc(default)} |")
+        out.append(f"| `{key}` | {_esc(text)} | {_esc(default)} | {_esc(what)} |")
     if node.get("additionalProperties") is False:
         out += ["", "Other keys are errors."]
     out.append("")
@@ -208,7 +285,9 @@ def _order(top: dict[str, Any], defs: dict[str, Any]) -> list[str]:
         if isinstance(item, dict):
             ref = item.get("$ref")
             if isinstance(ref, str):
-                name = ref.rsplit("/", 1)[-1]
+                name = _target(ref.rsplit("/", 1)[-1])
+                if name.endswith("File"):
+                    return  # documented on its own page
                 if name not in seen and name in defs:
                     seen.append(name)
                     walk(defs[name])
@@ -226,6 +305,10 @@ def _order(top: dict[str, Any], defs: dict[str, Any]) -> list[str]:
 def input_page(kind: str, schema: dict[str, Any]) -> str:
     title, example, what = KINDS[kind]
     defs = schema["$defs"]
+    _SHARED.clear()
+    _SHARED.update(_page_descriptions(defs))
+    _DEFS.clear()
+    _DEFS.update(defs)
     out = [
         "<!-- generated by docs/_ext/vbi_docs.py from the input models: do not edit -->",
         f"(ref-{kind})=",
