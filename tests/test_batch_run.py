@@ -336,7 +336,7 @@ def test_dask_cluster_gives_the_local_result(reference):
 
 def test_dask_missing_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "distributed", None)
-    with pytest.raises(InputError, match=r"pip install 'vbi\[dask\]'"):
+    with pytest.raises(InputError, match=r"pip install 'vbi-sim\[dask\]'"):
         with open_pool("dask-local", 2):
             pass
     with pytest.raises(InputError, match="expected local, dask-local or dask://HOST:PORT"):
@@ -397,8 +397,8 @@ def test_plot_draws_daf_against_speed_with_bands_and_histograms(reference, tmp_p
     assert all(p.stat().st_size > 10_000 for p in written)
     fig = figures(d / "ref.h5", ["daf"])["daf"]
     top = fig.axes[0]
-    assert top.get_xlabel() == "" and fig.axes[1].get_xlabel() == "vehicles[0].speed [m/s]"
-    median = next(ln for ln in top.lines if ln.get_label() == "road.class = A, sensor = mid")
+    assert top.get_xlabel() == "" and fig.axes[1].get_xlabel() == "vehicle 1 speed (m/s)"
+    median = next(ln for ln in top.lines if ln.get_label() == "mid, road class A")
     stats = [
         s
         for s in daf_statistics(table)
@@ -406,6 +406,8 @@ def test_plot_draws_daf_against_speed_with_bands_and_histograms(reference, tmp_p
         and s["sensor"] == "mid"
         and s["point"]["road.class"] == "A"
     ]
-    np.testing.assert_array_equal(median.get_xdata(), [10.0, 15.0, 20.0, 25.0, 30.0, 35.0])
+    # four lines: the 5-95 % ranges are bars, each line shifted by the same small offset
+    shift = median.get_xdata() - [10.0, 15.0, 20.0, 25.0, 30.0, 35.0]
+    assert np.ptp(shift) < 1e-12 and 0 < abs(shift[0]) <= 0.2 * 5.0
     np.testing.assert_allclose(median.get_ydata(), [s["p50"] for s in stats])
-    assert len(top.collections) == 4  # one percentile band per line
+    assert len(top.collections) == 4  # one percentile range (error bars) per line

@@ -145,7 +145,7 @@ def test_vbi_profile_table_csv_and_plot(definition, tmp_path, capsys):
     assert png.stat().st_size > 1000 and png.read_bytes()[:4] == b"\x89PNG"
     data = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert data.shape == (2001, 2) and data[-1, 0] == 100.0  # default [0, 100] m, dx 0.05 m
-    rms = float(out.splitlines()[-1].split()[2])
+    rms = float(out.splitlines()[-1].split()[1])  # the row "road RMS IRI"
     assert rms == pytest.approx(1000 * np.sqrt(np.mean(data[:, 1] ** 2)), rel=1e-5)
 
 

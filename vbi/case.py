@@ -221,7 +221,10 @@ def apply_overrides(doc: Document, overrides: Sequence[str]) -> Document:
         try:
             parsed = parse_value(value)
         except InputError as exc:
-            raise UsageError(exc.problems) from None
+            if any("YAML syntax error" in p.message for p in exc.problems):
+                raise UsageError(exc.problems) from None  # a malformed --set
+            raise  # a value beyond a limit: bad input, exit 1
+
         data = set_key(data, path, parsed, doc.source)
         overridden.add(path)
     return Document(data, doc.source, doc.path, doc.lines, doc.prefix, frozenset(overridden))

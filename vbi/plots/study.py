@@ -93,14 +93,14 @@ def _draw_daf(table: StudyTable, fig, axes) -> None:
         xs = sorted({s["point"][x_key] for points in lines.values() for s in points})
         step = float(np.min(np.diff(xs))) if len(xs) > 1 else 1.0
         bars = len(lines) > MAX_BANDS
-        for k, points in enumerate(lines.values()):
+        for k, (label, points) in enumerate(lines.items()):
             points.sort(key=lambda s: s["point"][x_key])
             x = np.array([s["point"][x_key] for s in points], float)
             if bars:  # dodge the lines apart within 40 % of the grid step
                 x = x + step * 0.4 * ((k + 0.5) / len(lines) - 0.5)
             p50 = np.array([s["p50"] for s in points])
             lo, hi = np.array([s["p5"] for s in points]), np.array([s["p95"] for s in points])
-            (line,) = ax.plot(x, p50, "o-", ms=3, lw=1.2)
+            (line,) = ax.plot(x, p50, "o-", ms=3, lw=1.2, label=label)
             c = line.get_color()
             if bars:
                 ax.errorbar(x, p50, yerr=[p50 - lo, hi - p50], fmt="none", ecolor=c, lw=1,
