@@ -4,6 +4,7 @@ folder's permissions; every independent problem of a file in one ``vbi validate`
 from __future__ import annotations
 
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -199,3 +200,25 @@ def test_readme_case_example_is_valid_and_shows_every_default(tmp_path):
             if not field.is_required() and name not in ("solver", "output", "road"):
                 default = field.get_default(call_default_factory=True)
                 assert written[name] == default, (model.__name__, name)
+
+
+def test_readme_command_table_lists_every_option_of_every_command():
+    import argparse
+
+    from vbi.cli import build_parser
+
+    rows = {}
+    for line in (ROOT / "README.md").read_text().splitlines():
+        m = re.match(r"\| `vbi (\w+)", line)
+        if m:
+            rows[m.group(1)] = line.split(" | ")[0]
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert sorted(rows) == sorted(sub.choices)
+    for name, parser in sub.choices.items():
+        for action in parser._actions:
+            flags = [f for f in action.option_strings if f not in ("-h", "--help")]
+            if flags:
+                assert any(re.search(rf"{re.escape(f)}\b", rows[name]) for f in flags), (
+                    name,
+                    flags,
+                )
