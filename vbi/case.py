@@ -81,6 +81,27 @@ class SolverSpec(Spec):
     ``coupling`` names a method of :data:`vbi.coupling.METHODS` and ``newmark`` a preset of
     :data:`vbi.integrate.NEWMARK_PRESETS` (or gives gamma and beta); those names are checked
     above the models, by :func:`vbi.prepare.solver_problems`.
+
+    Attributes
+    ----------
+    coupling : str
+        lagrange, iterative, coupled, iterative-history or moving-force.
+    dt : float
+        Time step (s); unset: the documented rule of vbi.timestep picks it.
+    newmark : str or NewmarkSpec
+        average-acceleration, linear-acceleration, or {gamma, beta}.
+    tolerance : float
+        Iterative methods: relative change of the contact forces that ends a step's iteration.
+    max_iterations : int
+        Iterative methods: iterations per step (or sweeps) at most.
+    relaxation : float
+        Iterative methods: the first under-relaxation factor (Aitken adapts it).
+    on_nonconvergence : str
+        fail (the run fails) or warn (a warning, the run goes on).
+    free_vibration : float
+        Time marched after the last axle leaves the bridge (s).
+    contact : str
+        unilateral (a tyre transmits no tension: wheels may fly) or bilateral (the linear law).
     """
 
     coupling: str = "lagrange"
@@ -99,6 +120,15 @@ class SensorSpec(Spec):
 
     ``fibre_z`` (m, up from the neutral axis; the soffit is negative) adds the bending strain
     −z M/EI there (tension positive). The reaction is recorded at sensors on a support.
+
+    Attributes
+    ----------
+    name : str
+        The sensor's name in the results.
+    x : float
+        Position along the bridge from its left end (m).
+    fibre_z : float
+        Height of a fibre above the neutral axis (m) whose bending strain is recorded.
     """
 
     name: Annotated[str, Field(min_length=1)]
@@ -107,7 +137,19 @@ class SensorSpec(Spec):
 
 
 class OutputSpec(Spec):
-    """What is recorded and where it is written."""
+    """What is recorded and where it is written.
+
+    Attributes
+    ----------
+    sensors : list
+        Where responses are recorded; unset: every midspan and interior support.
+    file : str
+        The results file (vbi run -o overrides it); unset: NAME.h5.
+    every : int
+        Keep every n-th step of the full bridge history (the sensors keep every step).
+    float32 : bool
+        Store the full histories in single precision.
+    """
 
     sensors: tuple[SensorSpec, ...] | None = None
     file: str | None = None
@@ -116,7 +158,21 @@ class OutputSpec(Spec):
 
 
 class VehicleEntrySpec(Spec):
-    """A vehicle in the event, as written in the case (its model still a reference)."""
+    """A vehicle in the event, as written in the case (its model still a reference).
+
+    Attributes
+    ----------
+    model : str or mapping
+        A vehicle of the library (vbi list vehicles), a path to a vehicle file, or inline.
+    speed : float
+        Speed at t = 0 (m/s).
+    start : float
+        Position of the front axle at t = 0 (m); vehicles start on the approach.
+    direction : int
+        1 toward +x, -1 toward -x.
+    acceleration : float
+        Uniform acceleration (m/s^2); the vehicle must not stop on the bridge.
+    """
 
     model: str | dict[str, Any]
     speed: Positive("m/s")
@@ -126,7 +182,27 @@ class VehicleEntrySpec(Spec):
 
 
 class CaseFileSpec(Spec):
-    """The top level of a case file."""
+    """The top level of a case file.
+
+    Attributes
+    ----------
+    name : str
+        The case's name (results file NAME.h5, figure titles).
+    description : str
+        Free text.
+    bridge : str or mapping
+        A bridge of the library (vbi list bridges), a path to a bridge file, or inline.
+    vehicles : list
+        The vehicles of the event, each with its model and motion.
+    road : mapping
+        The road profile under the wheels; unset: smooth.
+    gravity : float
+        Acceleration of gravity (m/s^2).
+    solver : SolverSpec
+        How the crossing is marched in time.
+    output : OutputSpec
+        What is recorded and where it is written.
+    """
 
     name: Annotated[str, Field(min_length=1)]
     description: str = ""

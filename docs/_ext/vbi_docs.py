@@ -336,7 +336,6 @@ def input_page(kind: str, schema: dict[str, Any]) -> str:
     ]
     top = {k: v for k, v in schema.items() if k != "$defs"}
     top["title"] = title.removesuffix("s").removesuffix(" file") + " file (top level)"
-    top.pop("description", None)
     out += _section(kind, "top", top, "###")
     for name in _order(top, defs):
         out += _section(kind, name, defs[name], "###")

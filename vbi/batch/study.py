@@ -179,14 +179,42 @@ def _truncated(sample, low: float | None, high: float | None, tries: int = 10_00
 
 
 class RandomSpec(Spec):
-    """``draws`` samples of ``keys`` (key path → distribution)."""
+    """``draws`` samples of ``keys`` (key path → distribution).
+
+    Attributes
+    ----------
+    draws : int
+        Samples drawn, shared by every grid point.
+    keys : mapping
+        Case key path (vehicles[0].start) -> its distribution (uniform, normal, lognormal,
+        choice).
+    """
 
     draws: PositiveInt
     keys: Annotated[dict[str, Distribution], Field(min_length=1)]
 
 
 class StudyFileSpec(Spec):
-    """The top level of a study file."""
+    """The top level of a study file.
+
+    Attributes
+    ----------
+    name : str
+        The study's name.
+    description : str
+        Free text.
+    base : str or mapping
+        The base case: a path to a case file (relative to the study file), or inline.
+    sweep : mapping
+        Case key path -> a list of values, {from, to, step} or {from, to, num}: the grid,
+        the last key fastest.
+    random : RandomSpec
+        Random draws of case keys, shared by every grid point.
+    repeats : int
+        Road realisations per grid point and draw (each run's road seeded apart).
+    seed : int
+        The study's seed; unset: drawn and recorded in the results file.
+    """
 
     name: Annotated[str, Field(min_length=1)]
     description: str = ""
