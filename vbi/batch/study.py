@@ -181,14 +181,42 @@ def _truncated(sample, low: float | None, high: float | None, tries: int = 10_00
 
 
 class RandomSpec(Spec):
-    """``draws`` samples of ``keys`` (key path → distribution)."""
+    """``draws`` samples of ``keys`` (key path → distribution).
+
+    Attributes
+    ----------
+    draws : int
+        Samples drawn, shared by every grid point.
+    keys : mapping
+        Case key path (vehicles[0].start) -> its distribution (uniform, normal, lognormal,
+        choice).
+    """
 
     draws: PositiveInt
     keys: Annotated[dict[str, Distribution], Field(min_length=1)]
 
 
 class StudyFileSpec(Spec):
-    """The top level of a study file."""
+    """The top level of a study file.
+
+    Attributes
+    ----------
+    name : str
+        The study's name.
+    description : str
+        Free text.
+    base : str or mapping
+        The base case: a path to a case file (relative to the study file), or inline.
+    sweep : mapping
+        Case key path -> a list of values, {from, to, step} or {from, to, num}: the grid,
+        the last key fastest.
+    random : RandomSpec
+        Random draws of case keys, shared by every grid point.
+    repeats : int
+        Road realisations per grid point and draw (each run's road seeded apart).
+    seed : int
+        The study's seed; unset: drawn and recorded in the results file.
+    """
 
     name: Annotated[str, Field(min_length=1)]
     description: str = ""
@@ -330,13 +358,13 @@ def _inline(base: Document, data: dict, cache: dict | None) -> dict:
 # --------------------------------------------------------------------------- validation
 
 
-def _base_document(doc: Document, top: StudyFileSpec) -> Document:
-    if isinstance(top.base, str):
-        p = Path(top.base).expanduser()
+def _base_document(doc: Document, ref: str | dict) -> Document:
+    if isinstance(ref, str):
+        p = Path(ref).expanduser()
         if not p.is_absolute():
             p = doc.base_dir / p
         if not p.is_file():
-            raise doc.error(("base",), f"no case file '{top.base}' (relative to the study file)")
+            raise doc.error(("base",), f"no case file '{ref}' (relative to the study file)")
         base = read_yaml(p)
         if not isinstance(base.data, dict):
             raise base.error((), "expected a case: a mapping with name, bridge, vehicles, ...")
@@ -465,11 +493,24 @@ def input_digests(doc: Document, paths: list[Path]) -> dict[str, str]:
 def _study_from(doc: Document) -> Study:
     from vbi.checks import case_from_document
 
-    top = validate(StudyFileSpec, doc)
-    _check_run_count(doc, top)
-    base = _base_document(doc, top)
-    case_from_document(base)
     problems: list[Problem] = []
+    top = None
+    try:
+        top = validate(StudyFileSpec, doc)
+        _check_run_count(doc, top)
+    except InputError as exc:
+        problems.extend(exc.problems)
+    # the base case is checked whatever the other keys' faults: both in one report
+    ref = top.base if top is not None else doc.data.get("base")
+    base = None
+    if isinstance(ref, str | dict):
+        try:
+            base = _base_document(doc, ref)
+            case_from_document(base)
+        except InputError as exc:
+            problems.extend(exc.problems)
+    if problems or top is None or base is None:
+        raise InputError(problems)
     cache: dict = {}
     sweep = []
     for key, raw in top.sweep.items():

@@ -133,7 +133,7 @@ def print_summary(summary: dict, out: Path | None) -> None:
         side = w["side"] or ""
         lo = "-" if w["min_n"] is None else w["min_n"] / 1e3
         hi = "-" if w["max_n"] is None else w["max_n"] / 1e3
-        rows.append([w["vehicle"], w["axle"], side, w["static_n"] / 1e3, lo, hi])
+        rows.append([w["vehicle"] + 1, w["axle"] + 1, side, w["static_n"] / 1e3, lo, hi])
     print(
         format_table(
             ["vehicle", "axle", "side", "static [kN]", "min on bridge [kN]", "max on bridge [kN]"],
@@ -196,16 +196,17 @@ def _run(args: argparse.Namespace, case, out: Path | None) -> int:
 
     if args.coupling:
         from vbi.coupling import METHODS
-        from vbi.errors import InputError, Problem
+        from vbi.errors import Problem, UsageError
 
         if args.coupling not in METHODS:
-            raise InputError(
+            raise UsageError(
                 Problem(
                     "--coupling",
                     (),
                     f"unknown coupling {args.coupling!r}; expected one of: {', '.join(METHODS)}",
                 )
             )
+    case = load_case(args.case, args.overrides)
     update, close = progress_bar(args.progress)
     try:
         results = simulate(case, coupling=args.coupling, progress=update)

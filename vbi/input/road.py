@@ -56,6 +56,7 @@ from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
 __all__ = [
+    "ROAD_FORMS",
     "ComponentsRoad",
     "ComponentsTrack",
     "RoadSpec",
@@ -244,6 +245,14 @@ class TwoTrackRoad(RoadSpec):
             getattr(t, "envelope", None) is not None for t in (self.left, self.right)
         ):
             raise bad("give 'envelope' for the road or for each track, not both")
+        for path, component in self.components_with_paths():
+            if getattr(component, "track", None) is not None:
+                raise bad(
+                    "'track' is for a road whose tracks are alike; here the component "
+                    "already lies under {side}: remove 'track' from {where}",
+                    side=path[0],
+                    where=".".join(str(p) for p in path),
+                )
         return self
 
     def track_plans(self) -> tuple[TrackPlan, ...]:
@@ -264,6 +273,9 @@ _SINGLE_ROADS: dict[str, type[RoadSpec]] = {
     )
     for name, model in COMPONENTS.items()
 }
+
+#: Every form a road mapping may take (one profile of each type, components, two tracks).
+ROAD_FORMS: tuple[type[RoadSpec], ...] = (*_SINGLE_ROADS.values(), ComponentsRoad, TwoTrackRoad)
 
 _NO_FORM = (
     "expected 'profile: TYPE' (" + ", ".join(_NAMES) + "), 'components: [...]', "
