@@ -206,7 +206,6 @@ def _run(args: argparse.Namespace, case, out: Path | None) -> int:
                     f"unknown coupling {args.coupling!r}; expected one of: {', '.join(METHODS)}",
                 )
             )
-    case = load_case(args.case, args.overrides)
     update, close = progress_bar(args.progress)
     try:
         results = simulate(case, coupling=args.coupling, progress=update)
