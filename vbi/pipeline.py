@@ -13,18 +13,25 @@ failures are told apart:
 
 Either error has the method's own exception as its ``__cause__`` (``vbi compare`` reports
 that reason for a method it leaves out).
+
+The march is streamed into the reducer (:class:`~vbi.reduce.Reducer`, the sink of
+:func:`vbi.coupling.march`): chunk by chunk, so that a streaming method holds only a bounded
+window of steps and the results keep what the case asks for (the bridge's DOFs every
+``output.every`` steps, the sensors, wheels and vehicles at every step).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
 
 from vbi.coupling import march, options_from
 from vbi.coupling.errors import MarchFailed, MethodNotApplicable
+from vbi.coupling.stream import CHUNK
 from vbi.errors import RunError
-from vbi.reduce import reduce_results
+from vbi.reduce import MarchRecord, Reducer
 from vbi.results import Results
 
 __all__ = ["run_prepared"]
@@ -36,6 +43,7 @@ def run_prepared(
     options: Mapping[str, Any] | None = None,
     *,
     progress: Callable[[int, int], None] | None = None,
+    chunk: int = CHUNK,
 ) -> Results:
     """March a prepared case with a coupling method and reduce it.
 
@@ -48,6 +56,8 @@ def run_prepared(
         Method options; default those of the case's ``solver`` section.
     progress : callable, optional
         ``progress(steps_done, n_steps)``.
+    chunk : int
+        Steps per chunk streamed from the march to the reducer.
 
     Raises
     ------
@@ -60,11 +70,17 @@ def run_prepared(
     method = method or case.solver.coupling
     if options is None:
         options = options_from(method, case.solver)
+    reducer = Reducer([prep], histories=True)
     start = time.perf_counter()
     try:
-        result = march(prep.system, method, progress=progress, **options)
+        result = march(
+            prep.system, method, progress=progress, on_chunk=reducer.solo, chunk=chunk, **options
+        )
     except MethodNotApplicable as exc:
         raise case.document.error(exc.key_path, str(exc)) from exc
     except MarchFailed as exc:  # a singular matrix, a coupling that did not converge
         raise RunError(f"{case.source}: {exc}") from exc
-    return reduce_results(prep, result, method, time.perf_counter() - start)
+    record = MarchRecord.of(result)
+    if method != record.method:
+        record = dataclasses.replace(record, method=method)
+    return reducer.results(0, record, time.perf_counter() - start)

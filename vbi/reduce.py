@@ -173,12 +173,14 @@ class SensorOperators:
             val.append(v)
         return LoadTable.of(t, w, row, val, self.n_rows)
 
-    def static(self, key: str, u_static: np.ndarray, loads: np.ndarray, table: LoadTable):
+    def static(
+        self, key: str, u_static: np.ndarray, loads: np.ndarray, table: LoadTable, lo: int = 0
+    ):
         """Static history (n_t, n_s) of ``key``: its recovery applied to the static DOF
-        history ``u_static`` (ndof, n_t) plus the load part of the static wheel loads
-        (N, compression +)."""
+        history ``u_static`` (ndof, n_t; the steps lo, lo + 1, ...) plus the load part of the
+        static wheel loads (N, compression +)."""
         out = np.asarray(self.static_rows[key] @ u_static).T.copy()
-        out -= table.apply_static(loads, u_static.shape[1], self.rows[key])
+        out -= table.apply_static(loads, u_static.shape[1], self.rows[key], lo)
         return out
 
 
@@ -215,14 +217,17 @@ class LoadTable:
             )
         return out.reshape(k, self.n_rows)
 
-    def apply_static(self, loads: np.ndarray, n_t: int, rows: slice) -> np.ndarray:
-        """(n_t, rows): Σ val P_w of the rows ``rows`` (P compression +: the negated part)."""
+    def apply_static(self, loads: np.ndarray, n_t: int, rows: slice, lo: int = 0) -> np.ndarray:
+        """(n_t, rows): Σ val P_w of the rows ``rows`` at steps lo … lo + n_t − 1 (P
+        compression +: the negated part)."""
         n = rows.stop - rows.start
         out = np.zeros(n_t * n)
         for tb, wb, rb, vb in self.blocks:
+            a, b = np.searchsorted(tb, [lo, lo + n_t])
+            tb, wb, rb, vb = tb[a:b], wb[a:b], rb[a:b], vb[a:b]
             sel = (rb >= rows.start) & (rb < rows.stop)
             if sel.any():
-                flat = tb[sel] * n + (rb[sel] - rows.start)
+                flat = (tb[sel] - lo) * n + (rb[sel] - rows.start)
                 out += np.bincount(flat, weights=vb[sel] * loads[wb[sel]], minlength=out.size)
         return out.reshape(n_t, n)
 
@@ -302,7 +307,6 @@ class Reducer:
         ]
         self.force = [np.empty((len(p.contact.t), p.system.n_wheels)) for p in self.preps]
         self._lu = None
-        self._u_static: list = [None] * len(self.preps)
         self.bridge_out: list = [None] * len(self.preps)
         self.vehicle: list = [None] * len(self.preps)
         if histories:
@@ -368,27 +372,57 @@ class Reducer:
         """Take a whole solo march (:class:`~vbi.coupling.march.March`) at once."""
         self(0, march.state[:, None], march.contact_force[:, None])
 
+    def solo(self, lo: int, states: np.ndarray, forces: np.ndarray) -> None:
+        """The sink of a solo march streamed chunk by chunk (``vbi.coupling.march(...,
+        on_chunk=reducer.solo)``): states (m, 3, n), forces (m, n_w) of steps lo … lo + m − 1
+        of the group's only run."""
+        self(lo, states[:, None], forces[:, None])
+
     # ------------------------------------------------------------------ results
 
-    def _static_dofs(self, b: int) -> np.ndarray:
-        """Static DOFs (ndof, n_t) of run ``b`` under its static wheel loads at every step:
-        K u = Σ N(x_w)ᵀ (−P_w), one factorisation of K per group (nodal-exact for a beam)."""
-        if self._u_static[b] is None:
-            if self._lu is None:  # the model's solver strategy (dense K⁻¹ or banded) for K
-                self._lu = self.preps[0].bridge.effective_solver(self.preps[0].bridge.K)
-            p = self.preps[b]
-            c = p.contact
-            n_t = c.x.shape[0]
-            up = -_static_loads(p)[None, :, None] * c.w  # (n_t, n_w, width), 0 off the deck
-            t = np.broadcast_to(np.arange(n_t)[:, None, None], c.dofs.shape)
-            flat = (c.dofs * n_t + t).ravel()
-            f = np.bincount(flat, weights=up.ravel(), minlength=self.nb * n_t)
-            self._u_static[b] = self._lu.solve(f.reshape(self.nb, n_t))
-        return self._u_static[b]
+    def _static_dofs(self, b: int, lo: int, hi: int) -> np.ndarray:
+        """Static DOFs (ndof, hi − lo) of run ``b`` under its static wheel loads at steps
+        lo … hi − 1: K u = Σ N(x_w)ᵀ (−P_w), one factorisation of K per group (nodal-exact
+        for a beam)."""
+        if self._lu is None:  # the model's solver strategy (dense K⁻¹ or banded) for K
+            self._lu = self.preps[0].bridge.effective_solver(self.preps[0].bridge.K)
+        p = self.preps[b]
+        c = p.contact
+        m = hi - lo
+        w, dofs = c.w[lo:hi], c.dofs[lo:hi]
+        up = -_static_loads(p)[None, :, None] * w  # (m, n_w, width), 0 off the deck
+        t = np.broadcast_to(np.arange(m)[:, None, None], dofs.shape)
+        flat = (dofs * m + t).ravel()
+        f = np.bincount(flat, weights=up.ravel(), minlength=self.nb * m)
+        return self._lu.solve(f.reshape(self.nb, m))
 
-    def _sensors(self, b: int) -> tuple[SensorResult, ...]:
-        p, ops, dyn = self.preps[b], self.ops[b], self.dyn[b]
+    def _statics(self, b: int) -> tuple[dict[str, np.ndarray], dict[str, tuple]]:
+        """The static reference of run ``b``, computed in blocks of steps (the static DOF
+        history is never held whole): the sensors' static histories (n_t, n_s) by key, and
+        the static (max, min) along the bridge (envelope points) by key."""
+        p, ops, env = self.preps[b], self.ops[b], self.env_ops
         loads = _static_loads(p)
+        n_t = len(p.contact.t)
+        sensors = {
+            q.key: np.empty((n_t, ops.n_sensors)) for q in ops.quantities if q.static is not None
+        }
+        n_env = env.n_sensors
+        extremes = {
+            q.key: (np.full(n_env, -np.inf), np.full(n_env, np.inf)) for q in env.quantities
+        }
+        for lo in range(0, n_t, _BLOCK):
+            hi = min(n_t, lo + _BLOCK)
+            u = self._static_dofs(b, lo, hi)
+            for key, out in sensors.items():
+                out[lo:hi] = ops.static(key, u, loads, self.tables[b], lo)
+            for key, (top, bottom) in extremes.items():
+                values = env.static(key, u, loads, self.env_tables[b], lo)
+                np.maximum(top, values.max(axis=0), out=top)
+                np.minimum(bottom, values.min(axis=0), out=bottom)
+        return sensors, extremes
+
+    def _sensors(self, b: int, statics: dict[str, np.ndarray]) -> tuple[SensorResult, ...]:
+        p, ops, dyn = self.preps[b], self.ops[b], self.dyn[b]
         histories: dict[str, np.ndarray] = {}
         for q in ops.quantities:
             values = dyn[:, ops.rows[q.key]]
@@ -398,7 +432,7 @@ class Reducer:
                 values[:, undefined] = np.nan
             histories[q.key] = values
             if q.static is not None:
-                static = ops.static(q.key, self._static_dofs(b), loads, self.tables[b])
+                static = statics[q.key]
                 static[:, undefined] = np.nan
                 histories[static_key(q.key)] = static
         nan = np.full((len(p.contact.t), ops.n_sensors), np.nan)
@@ -417,21 +451,21 @@ class Reducer:
             for j, (name, where) in enumerate(p.sensors)
         )
 
-    def envelope(self, b: int) -> Envelope:
+    def envelope(self, b: int, statics: dict[str, tuple] | None = None) -> Envelope:
         """Extremes along the bridge (export-mesh points) of run ``b``: dynamic ones when the
-        reducer records envelopes, static ones always (exact statics; also the DAF reference)."""
-        p, ops = self.preps[b], self.env_ops
-        loads = _static_loads(p)
+        reducer records envelopes, static ones always (exact statics; also the DAF reference;
+        ``statics`` the static extremes of :meth:`_statics`, computed when not given)."""
+        ops = self.env_ops
+        if statics is None:
+            statics = self._statics(b)[1]
         out = {}
         for q in ops.quantities:
             rows = ops.rows[q.key]
-            static = ops.static(q.key, self._static_dofs(b), loads, self.env_tables[b])
             dyn_max = dyn_min = None
             if self.envelopes:
                 dyn_max, dyn_min = self.env_max[b][rows].copy(), self.env_min[b][rows].copy()
-            out[q.key] = EnvelopeQuantity(
-                q.units, dyn_max, dyn_min, static.max(axis=0), static.min(axis=0)
-            )
+            static_max, static_min = statics[q.key]
+            out[q.key] = EnvelopeQuantity(q.units, dyn_max, dyn_min, static_max, static_min)
         return Envelope(self.env_points[:, 0].copy(), out)
 
     def results(self, b: int, march: MarchRecord, wall: float) -> Results:
@@ -466,8 +500,8 @@ class Reducer:
             u_out, t_out = np.zeros((0, nb)), np.zeros(0)
             deflection = np.zeros((0, mesh.points.shape[0]))
             vehicle_dofs = [np.zeros((0, 3, m.M.shape[0])) for m in p.vehicles]
-        sensors, envelope = self._sensors(b), self.envelope(b)
-        self._u_static[b] = None  # the static DOF history of the run is no longer needed
+        statics, static_extremes = self._statics(b)
+        sensors, envelope = self._sensors(b, statics), self.envelope(b, static_extremes)
         seeds = {}
         if getattr(p.road, "seed_entropy", None) is not None:
             seeds["road"] = p.road.seed_entropy
@@ -616,7 +650,9 @@ def _warnings(p, march: MarchRecord, events, wheels, validity=()) -> tuple[str, 
 
 
 def reduce_results(prep, march, method: str | None = None, wall: float = 0.0) -> Results:
-    """Results of a solo march: a :class:`Reducer` of one run, fed the whole march.
+    """Results of a solo march held whole (:func:`vbi.pipeline.run_prepared` streams it
+    instead): a :class:`Reducer` of one run, fed the whole march.
+
 
     Parameters
     ----------

@@ -38,6 +38,7 @@ from vbi.coupling.lagrange import LagrangeMethod
 from vbi.coupling.march import March
 from vbi.coupling.method import CouplingMethod, Option, Work
 from vbi.coupling.moving_force import MovingForceMethod
+from vbi.coupling.stream import CHUNK, ChunkSink
 from vbi.coupling.system import CoupledSystem, assemble_system
 
 __all__ = [
@@ -87,8 +88,21 @@ def options_from(method: str, solver: Any) -> dict[str, Any]:
     return {k: getattr(solver, k) for k in names if hasattr(solver, k)}
 
 
-def march(system: CoupledSystem, method: str = "lagrange", progress=None, **options) -> March:
+def march(
+    system: CoupledSystem,
+    method: str = "lagrange",
+    progress=None,
+    *,
+    on_chunk: ChunkSink | None = None,
+    chunk: int = CHUNK,
+    **options,
+) -> March:
     """March ``system`` with the coupling ``method`` (a key of :data:`METHODS`).
+
+    With ``on_chunk(lo, states (m, 3, n), forces (m, n_wheels))`` the histories go to the sink
+    chunk by chunk (at most ``chunk`` steps each, step 0 first) and the returned
+    :class:`March` holds none: a streaming method then holds about ``chunk`` steps at once
+    (:mod:`vbi.coupling.stream`). Without it the March holds the whole history.
 
     Raises
     ------
@@ -105,6 +119,6 @@ def march(system: CoupledSystem, method: str = "lagrange", progress=None, **opti
     # The per-step work is small matrix products: BLAS threads only contend for them.
     with threadpool_limits(limits=1, user_api="blas"):
         try:
-            return impl.run()
+            return impl.run(on_chunk, chunk)
         except np.linalg.LinAlgError as exc:
             raise MarchFailed(f"coupling {method!r} failed numerically: {exc}") from exc

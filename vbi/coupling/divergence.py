@@ -16,7 +16,13 @@ import numpy as np
 
 from vbi.coupling.errors import MarchFailed
 
-__all__ = ["FORCE_BOUND", "check_march", "first_divergence", "force_scale"]
+__all__ = [
+    "FORCE_BOUND",
+    "check_march",
+    "divergence_message",
+    "first_divergence",
+    "force_scale",
+]
 
 #: A contact force above this many times the vehicles' total weight means unbounded growth.
 FORCE_BOUND = 1e3
@@ -57,14 +63,22 @@ def first_divergence(state: np.ndarray, forces: np.ndarray, scale: float) -> tup
     )
 
 
-def check_march(t: np.ndarray, state: np.ndarray, forces: np.ndarray, scale: float) -> None:
-    """Raise :class:`MarchFailed` if the history diverged (see :func:`first_divergence`)."""
-    found = first_divergence(state, forces, scale)
-    if found is None:
-        return
-    k, reason = found
-    raise MarchFailed(
+def divergence_message(t: np.ndarray, k: int, reason: str) -> str:
+    """What a :class:`MarchFailed` says of a march that diverged at step ``k``."""
+    return (
         f"the march diverged at t = {t[k]:.6g} s (step {k} of {len(t) - 1}): {reason}; "
         "the time step may exceed the stability limit of the Newmark scheme, or the model is "
         "far outside the range of a linear model (e.g. a rigid contact on a rough road)"
     )
+
+
+def check_march(
+    t: np.ndarray, state: np.ndarray, forces: np.ndarray, scale: float, lo: int = 0
+) -> None:
+    """Raise :class:`MarchFailed` if the history diverged (see :func:`first_divergence`);
+    ``state`` and ``forces`` may be a chunk, the steps lo, lo + 1, ... of the march."""
+    found = first_divergence(state, forces, scale)
+    if found is None:
+        return
+    k, reason = found
+    raise MarchFailed(divergence_message(t, lo + k, reason))

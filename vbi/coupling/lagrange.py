@@ -39,21 +39,24 @@ _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
 
 
-def _march_forces(state, lam_hist, c, solver, R, P_b, update, loads, step_done) -> None:
-    """The loop for prescribed contact forces (moving forces): no small system to solve."""
-    n_t, n_w = lam_hist.shape
-    nb = state.shape[2]
+def _march_forces(window, c, solver, R, P_b, update, loads, step_done, size=_CHUNK) -> None:
+    """The loop for prescribed contact forces (moving forces): no small system to solve.
+
+    ``window`` is the march's :class:`~vbi.coupling.stream.Window`: in each chunk, row j of
+    ``state`` and ``lam_hist`` is step lo + j − 1."""
+    n_t, n_w = c.w.shape[:2]
     dense = solver.predicts_by_inverse
     width = c.width
     dflat_all = c.dofs.reshape(n_t, width * n_w)
-    lam_hist[1:] = loads
-    rows = state.reshape(-1, nb)
-    for lo in range(1, n_t, _CHUNK):
-        hi = min(n_t, lo + _CHUNK)
+    for lo, hi, state, lam_hist in window.chunks(min(size, _CHUNK)):
+        lam_hist[1:] = loads
+        nb = state.shape[2]
+        rows = state.reshape(-1, nb)
         f_all = (c.w[lo:hi] * loads[None, :, None]).reshape(hi - lo, width * n_w)
         for k in range(lo, hi):
-            prev = state[k - 1]
-            new = state[k]
+            j = k - lo + 1
+            prev = state[j - 1]
+            new = state[j]
             q1 = new[0]
             if dense:
                 np.matmul(R[:nb], prev.reshape(-1), out=q1)
@@ -62,14 +65,8 @@ def _march_forces(state, lam_hist, c, solver, R, P_b, update, loads, step_done) 
                 fb = np.zeros(nb)
                 np.add.at(fb, dflat_all[k], -f_all[k - lo])
                 q1[:] = solver.solve(P_b[0] @ prev[0] + P_b[1] @ prev[1] + P_b[2] @ prev[2] + fb)
-            np.matmul(update, rows[3 * k - 3 : 3 * k + 1], out=new[1:])
+            np.matmul(update, rows[3 * j - 3 : 3 * j + 1], out=new[1:])
             step_done(k)
-
-
-def _chunks(n_t: int, size: int = 0):
-    size = size or _CHUNK
-    for lo in range(1, n_t, size):
-        yield lo, min(n_t, lo + size)
 
 
 def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
@@ -121,8 +118,7 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
 
 
 def _march_loop(
-    state,
-    lam_hist,
+    window,
     c,
     solver,
     R,
@@ -138,6 +134,7 @@ def _march_loop(
     forces,
     step_done,
     free=None,
+    size=_CHUNK,
 ) -> None:
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
 
@@ -154,12 +151,15 @@ def _march_loop(
     themselves do not look at the signs while every wheel is on the road: a chunk is marched
     as in bilateral contact and its forces checked at once; from its first tension (rare) it
     is marched again with the check at every step, until every wheel has landed.
+
+    The steps go through ``window`` (:class:`~vbi.coupling.stream.Window`) chunk by chunk: in
+    a chunk lo … hi − 1, row j of ``state`` and ``lam_hist`` is step lo + j − 1.
     """
-    n_t, n_w = lam_hist.shape
+    n_t, n_w = c.w.shape[:2]
     unilateral = free is not None and bool(free.any())
     active = np.ones(n_w, dtype=bool)
     airborne = careful = False
-    n = state.shape[2]
+    n = window.n
     dense = solver.predicts_by_inverse
     nb = solver.n
     width = c.width
@@ -170,7 +170,6 @@ def _march_loop(
     pred = np.empty(n + n_w)
     qbar = pred[:n]
     vrows = pred[n:]
-    rows = state.reshape(-1, n)  # (3 n_t, n): q, q̇, q̈ of step 0, then of step 1, ...
     m4 = width * n_w
     blocks = 1 + HG.shape[1]  # q̄, q, q̇, q̈ at the wheels' DOFs
     gathered = np.empty(blocks * m4)
@@ -180,8 +179,9 @@ def _march_loop(
         P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
         solve = solver.solve
         mZg = -Zg
-    size = max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))
-    for lo, hi in _chunks(n_t, size):
+    size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
+    for lo, hi, state, lam_hist in window.chunks(size):
+        rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
         S_inv, response = _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg)
         # coefficients of [q̄, q, q̇, q̈] at the wheels' DOFs in the right-hand side
         rwc = rw[lo:hi].reshape(hi - lo, m4)
@@ -194,12 +194,12 @@ def _march_loop(
         while True:
             for k in range(first, hi):
                 j = k - lo
-                prev = state[k - 1].reshape(-1)
+                prev = state[j].reshape(-1)  # step k − 1
                 if dense:
                     np.matmul(R, prev, out=pred)
                 else:
-                    np.matmul(R, state[k - 1][:, nb:].ravel(), out=pred)
-                    qbar[:nb] = solve(P_cat @ state[k - 1][:, :nb].ravel())
+                    np.matmul(R, state[j][:, nb:].ravel(), out=pred)
+                    qbar[:nb] = solve(P_cat @ state[j][:, :nb].ravel())
                 pred += const_k[j]
                 gathered[:m4] = qbar[d[j]]
                 gathered[m4:] = prev[d3[j]]
@@ -209,25 +209,25 @@ def _march_loop(
                 if any_force:
                     rhs *= keep1
                     rhs += load_force
-                lam = lam_hist[k]
+                lam = lam_hist[j + 1]
                 np.matmul(S_inv[j], rhs, out=lam)
                 if careful and (airborne or lam.min() < 0.0):
                     lam[:], active = active_set_solve(S_inv[j], rhs, free, active)
                     airborne = not active.all()
-                new = state[k]
+                new = state[j + 1]
                 if dense:
                     np.subtract(qbar, lam @ response[j], out=new[0])
                 else:
                     load = np.bincount(d[j], weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
                     np.subtract(qbar[:nb], solve(load), out=new[0, :nb])
                     np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
-                np.matmul(update, rows[3 * k - 3 : 3 * k + 1], out=new[1:])
+                np.matmul(update, rows[3 * j : 3 * j + 4], out=new[1:])
                 step_done(k)
             if careful or not unilateral:
                 break
             # the chunk was marched without looking at the signs: from its first tension on,
             # march it again step by step with the active set (rare: a wheel took off)
-            tension = np.flatnonzero(lam_hist[first:hi, free].min(axis=1) < 0.0)
+            tension = np.flatnonzero(lam_hist[first - lo + 1 :, free].min(axis=1) < 0.0)
             if not len(tension):
                 break
             first += int(tension[0])
@@ -246,6 +246,7 @@ class LagrangeMethod(CouplingMethod):
 
     name = "lagrange"
     options = (CONTACT_OPTION,)
+    streams = True
 
     def march(self) -> None:
         system = self.system
@@ -254,17 +255,18 @@ class LagrangeMethod(CouplingMethod):
         self.stats["contact"] = self.opts["contact"]
         solver = self.track(ops.solver)
         self.stats["bridge_solver"] = solver.name
-        state, lam_hist = self.state, self.contact_force
+        window = self.window
         if bool(ops.force.all()):  # moving forces only: the multipliers are known
             update, loads = ops.effective.update, ops.load_force
-            _march_forces(state, lam_hist, c, solver, ops.R, ops.P_b, update, loads, self.step_done)
+            _march_forces(
+                window, c, solver, ops.R, ops.P_b, update, loads, self.step_done, self.chunk
+            )
             return
         e = system.road_term()
         bw = c.w + (ops.rho[None, :] * c.velocity)[:, :, None] * c.dw  # (n_t, n_w, width)
         rw = ops.rho[None, :, None] * c.w
         _march_loop(
-            state,
-            lam_hist,
+            window,
             c,
             solver,
             ops.R,
@@ -282,4 +284,5 @@ class LagrangeMethod(CouplingMethod):
             free=(system.kind != CoupledSystem.FORCE)
             if self.opts["contact"] == "unilateral"
             else None,
+            size=self.chunk,
         )

@@ -19,11 +19,12 @@ class March:
         Name of the coupling method.
     t : ndarray (n_t,)
         Times (s).
-    state : ndarray (n_t, 3, n)
+    state : ndarray (n_t, 3, n) or None
         Per time: generalised displacements, velocities and accelerations ``q, q̇, q̈``
-        (bridge DOFs first, then vehicle DOFs).
-    contact_force : ndarray (n_t, n_wheels)
-        Contact forces (N, compression positive).
+        (bridge DOFs first, then vehicle DOFs); None when the march handed its histories to a
+        sink chunk by chunk (:mod:`vbi.coupling.stream`).
+    contact_force : ndarray (n_t, n_wheels) or None
+        Contact forces (N, compression positive); None as ``state``.
     factorizations : int
         Matrix factorisations performed.
     iterations : ndarray of int (n_steps,) or None
@@ -41,8 +42,8 @@ class March:
 
     method: str
     t: np.ndarray
-    state: np.ndarray
-    contact_force: np.ndarray
+    state: np.ndarray | None
+    contact_force: np.ndarray | None
     factorizations: int
     iterations: np.ndarray | None = None
     stats: dict = field(default_factory=dict)

@@ -7,15 +7,20 @@ A method is a subclass of :class:`CouplingMethod` that declares its ``name`` and
   naming it and listing those it takes; defaults fill the rest);
 * checks that the method can run the system (:meth:`CouplingMethod.check_applicable`, raising
   :class:`~vbi.coupling.errors.MethodNotApplicable`);
-* computes the initial state and allocates the histories (``state`` (n_t, 3, n), ``contact_force``
-  (n_t, n_wheels), row 0 set);
+* computes the initial state and holds the histories: a *streaming* method
+  (:attr:`CouplingMethod.streams`) marches through :attr:`CouplingMethod.window`
+  (:class:`~vbi.coupling.stream.Window`), which hands each finished chunk of steps to the
+  run's sink and keeps only a bounded window; a whole-history method fills ``state``
+  (n_t, 3, n) and ``contact_force`` (n_t, n_wheels) (row 0 set), handed to the sink in chunks
+  after its march;
 * reports progress: :meth:`CouplingMethod.step_done` now and then, and always the final
   ``progress(n_steps, n_steps)``;
 * keeps the work counters ``factorizations``, ``solves``, ``iterations``: the method's own
   (:attr:`CouplingMethod.work`, incremented where the work is done) plus those of the solvers
   it :meth:`~CouplingMethod.track`\\ s (which count their own factorisations and solves);
-* refuses a march that diverged (:func:`~vbi.coupling.divergence.check_march`: a non-finite
-  state or unbounded contact forces are a :class:`~vbi.coupling.errors.MarchFailed`);
+* refuses a march that diverged (:func:`~vbi.coupling.divergence.check_march`, chunk by
+  chunk: a non-finite state or unbounded contact forces are a
+  :class:`~vbi.coupling.errors.MarchFailed`);
 * builds the :class:`~vbi.coupling.march.March`.
 
 A minimal method::
@@ -27,6 +32,16 @@ A minimal method::
             ...  # fill self.state[1:] and self.contact_force[1:]
 
     METHODS["my-method"] = MovingForces
+
+A streaming one (bounded memory; see :mod:`vbi.coupling.stream`)::
+
+    class MovingForces(CouplingMethod):
+        name = "my-method"
+        streams = True
+
+        def march(self):
+            for lo, hi, state, force in self.window.chunks(self.chunk):
+                ...  # fill state[1:] and force[1:] (row 0 is step lo - 1)
 """
 
 from __future__ import annotations
@@ -41,6 +56,7 @@ from vbi.coupling.divergence import check_march, force_scale
 from vbi.coupling.errors import MethodOptionError
 from vbi.coupling.initial import initial_state
 from vbi.coupling.march import March, new_history
+from vbi.coupling.stream import CHUNK, ChunkSink, Window, check_finished
 from vbi.coupling.system import CoupledSystem
 
 __all__ = ["CouplingMethod", "Option", "Work"]
@@ -98,6 +114,9 @@ class CouplingMethod:
     name: ClassVar[str] = ""
     #: The options the method takes.
     options: ClassVar[tuple[Option, ...]] = ()
+    #: Whether :meth:`march` writes through :attr:`window` (its memory bounded by the chunk
+    #: size when the run has a sink) rather than filling whole-history arrays.
+    streams: ClassVar[bool] = False
 
     def __init__(self, system: CoupledSystem, progress: Progress | None = None, **options):
         self.system = system
@@ -111,6 +130,9 @@ class CouplingMethod:
         self.sweeps: int | None = None
         self.n_steps = system.n_steps
         self.every = max(1, self.n_steps // 100)
+        #: steps per chunk handed to the sink (a streaming method may march smaller chunks)
+        self.chunk = CHUNK
+        self.window: Window | None = None
 
     # ------------------------------------------------------------------ options
 
@@ -171,29 +193,56 @@ class CouplingMethod:
             self.progress(k, self.n_steps)
 
     def march(self) -> None:
-        """Fill ``self.state[1:]`` and ``self.contact_force[1:]`` (the method's own work)."""
+        """March every step: through :attr:`window` (a streaming method), else fill
+        ``self.state[1:]`` and ``self.contact_force[1:]`` (the method's own work)."""
         raise NotImplementedError
 
-    def run(self) -> March:
-        """Initial state, histories, the march, the final progress call and the result."""
+    def run(self, sink: ChunkSink | None = None, chunk: int = CHUNK) -> March:
+        """Initial state, histories, the march, the final progress call and the result.
+
+        Parameters
+        ----------
+        sink : callable, optional
+            ``sink(lo, states (m, 3, n), forces (m, n_wheels))`` receives the histories chunk
+            by chunk, in order, step 0 first; the :class:`March` then holds no histories
+            (``state`` and ``contact_force`` None). Without it they are kept whole.
+        chunk : int
+            Steps per chunk handed to the sink.
+        """
         self.check_applicable()
         sy = self.system
+        t = sy.contact.t
         q0, qd0, qdd0, lam0 = initial_state(sy, self.opts.get("contact") == "unilateral")
         self.start = np.stack([q0, qd0, qdd0])
         self.lam0 = lam0
-        self.state, self.contact_force = new_history(
-            len(sy.contact.t), sy.n, sy.n_wheels, q0, qd0, qdd0, lam0
-        )
-        with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
-            self.march()
-        check_march(sy.contact.t, self.state, self.contact_force, force_scale(lam0))
+        self.chunk = max(1, int(chunk))
+        scale = force_scale(lam0)
+        if self.streams:
+            self.window = Window(t, self.start, lam0, scale, sink, self.chunk)
+            with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported
+                self.march()
+            check_finished(self.window, self.name)
+            state, force = self.window.state, self.window.force
+        else:
+            self.state, self.contact_force = new_history(
+                len(t), sy.n, sy.n_wheels, q0, qd0, qdd0, lam0
+            )
+            with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
+                self.march()
+            state, force = self.state, self.contact_force
+            if sink is None:
+                check_march(t, state, force, scale)
+            else:
+                window = Window(t, state[0], force[0], scale, sink, self.chunk)
+                window.put(1, state[1:], force[1:])
+                state = force = None
         if self.progress is not None:
             self.progress(self.n_steps, self.n_steps)
         return March(
             self.name,
-            sy.contact.t,
-            self.state,
-            self.contact_force,
+            t,
+            state,
+            force,
             factorizations=self.factorizations,
             iterations=self.step_iterations,
             stats=dict(self.stats),
