@@ -237,19 +237,27 @@ def test_an_iso_road_of_too_many_samples_is_refused_before_it_is_generated(tmp_p
 
 
 def test_the_history_limit_sits_at_the_counted_size(monkeypatch):
-    """The estimate is steps x (3 DOFs + kept sensor outputs + 3 per wheel) x 8 bytes; the
-    refusal comes within one step of it."""
+    """What a streaming run holds (issue 17): per step the vehicles' DOFs (3 each), the kept
+    sensor outputs and 3 per wheel, per output step 2 per bridge DOF, and the march's window
+    of (CHUNK + 1) steps of 3 per DOF, x 8 bytes; the refusal comes within one step of it."""
     from vbi.case import load_case
+    from vbi.coupling.stream import CHUNK
     from vbi.prepare import history_bytes, plan
     from vbi.quantities import QUANTITIES
 
     p = plan(load_case(str(CASES / "2-axle-truck-ss-25m.yaml")))
-    n_dof = p.bridge.ndof + sum(m.M.shape[0] for m in p.vehicles)
+    nb = p.bridge.ndof
+    n_dof = nb + sum(m.M.shape[0] for m in p.vehicles)
     n_wheels = sum(len(m.wheel_offset) for m in p.vehicles)
-    size = history_bytes(len(p.t) - 1, n_dof, len(p.sensors), n_wheels)
-    per_step = size / len(p.t)
+    every = p.case.output.every
+    kw = {"n_bridge_dof": nb, "every": every, "window": CHUNK}
+    size = history_bytes(len(p.t) - 1, n_dof, len(p.sensors), n_wheels, **kw)
     kept = sum(1 + (q.static is not None) for q in QUANTITIES)  # each output and its static
-    assert per_step == 8 * (3 * n_dof + kept * len(p.sensors) + 3 * n_wheels)
+    per_step = 8 * (3 * (n_dof - nb) + kept * len(p.sensors) + 3 * n_wheels)
+    out = -(-len(p.t) // every)
+    assert size == per_step * len(p.t) + 8 * (2 * nb * out + (CHUNK + 1) * 3 * n_dof)
+    whole = history_bytes(len(p.t) - 1, n_dof, len(p.sensors), n_wheels)  # a method that
+    assert whole == 8 * len(p.t) * (3 * n_dof + kept * len(p.sensors) + 3 * n_wheels)  # holds all
     monkeypatch.setenv("VBI_MAX_HISTORY_BYTES", str(int(size + per_step)))
     plan(load_case(str(CASES / "2-axle-truck-ss-25m.yaml")))
     monkeypatch.setenv("VBI_MAX_HISTORY_BYTES", str(int(size - 2 * per_step)))

@@ -53,21 +53,66 @@ MAX_HISTORY_BYTES = LIMITS["history_bytes"].default
 _WHEEL_HISTORIES = 3
 
 
-def history_bytes(n_steps: float, n_dof: int, n_sensors: int, n_wheels: int) -> float:
-    """Memory (bytes) of a run's histories: per step (plus the initial state) displacement,
-    velocity and acceleration of every DOF, the kept sensor outputs (each quantity of
-    :mod:`vbi.quantities` and its quasi-static reference) and the wheel histories, float64."""
+def history_bytes(
+    n_steps: float,
+    n_dof: int,
+    n_sensors: int,
+    n_wheels: int,
+    *,
+    n_bridge_dof: int = 0,
+    every: int = 1,
+    window: int | None = None,
+) -> float:
+    """Memory (bytes, float64) of the histories a run holds.
+
+    Without ``window`` (a coupling method that holds the whole history): per step (plus the
+    initial state) displacement, velocity and acceleration of every DOF, the kept sensor
+    outputs (each quantity of :mod:`vbi.quantities` and its quasi-static reference) and the
+    wheel histories.
+
+    With ``window`` (a streaming method: the steps it holds at once, :mod:`vbi.coupling.stream`)
+    what the results keep: per step the vehicles' DOFs (3 × (n_dof − n_bridge_dof)), the
+    sensor outputs and the wheel histories; per output step (every ``every`` steps) the
+    bridge's DOFs and nodal deflections (2 × n_bridge_dof); and the window's
+    (window + 1) × 3 × n_dof.
+    """
     from vbi.quantities import QUANTITIES
 
     per_sensor = sum(1 + (q.static is not None) for q in QUANTITIES)
-    per_step = 3 * n_dof + per_sensor * n_sensors + _WHEEL_HISTORIES * n_wheels
-    return (float(n_steps) + 1.0) * per_step * 8.0
+    steps = float(n_steps) + 1.0
+    outputs = per_sensor * n_sensors + _WHEEL_HISTORIES * n_wheels
+    if window is None:
+        return steps * (3 * n_dof + outputs) * 8.0
+    per_step = 3 * (n_dof - n_bridge_dof) + outputs
+    kept = math.ceil(steps / max(1, int(every)))
+    return (steps * per_step + kept * 2 * n_bridge_dof + (window + 1) * 3 * n_dof) * 8.0
 
 
-def _check_history(case: Case, t_end: float, dt: float, n_dof, n_sensors, n_wheels) -> None:
-    """Refuse a run whose histories exceed ``history_bytes`` before anything is allocated."""
+def _held_window(case: Case) -> int | None:
+    """Steps the case's coupling method holds at once (None: the whole history)."""
+    from vbi.coupling import METHODS
+    from vbi.coupling.stream import CHUNK
+
+    method = METHODS.get(case.solver.coupling)
+    return CHUNK if method is not None and method.streams else None
+
+
+def _check_history(
+    case: Case, t_end: float, dt: float, n_dof, n_sensors, n_wheels, n_bridge_dof
+) -> None:
+    """Refuse a run whose histories exceed ``history_bytes`` before anything is allocated:
+    what the run will hold (its coupling method streaming or not)."""
     steps = t_end / dt
-    too_big = over_limit("history_bytes", history_bytes(steps, n_dof, n_sensors, n_wheels))
+    size = history_bytes(
+        steps,
+        n_dof,
+        n_sensors,
+        n_wheels,
+        n_bridge_dof=n_bridge_dof,
+        every=case.output.every,
+        window=_held_window(case),
+    )
+    too_big = over_limit("history_bytes", size)
     if too_big:
         raise case.document.error(
             ("solver", "dt"),
@@ -398,13 +443,13 @@ def plan(case: Case, *, seed=None) -> Plan:
     n_dof = bridge.ndof + sum(m.M.shape[0] for m in models)
     n_wheels = sum(len(m.wheel_offset) for m in models)
     if case.solver.dt is not None:  # before the road is built
-        _check_history(case, t_end, case.solver.dt, n_dof, len(sensors), n_wheels)
+        _check_history(case, t_end, case.solver.dt, n_dof, len(sensors), n_wheels, bridge.ndof)
     road, rough = _road(case, models, motions, t_end, length, seed)
     vehicle_hz = np.concatenate([np.asarray(m.frequencies_hz(), float) for m in models])
     max_speed = max(float(np.abs(mo.velocity(np.array([0.0, t_end]))).max()) for mo in motions)
     params = _newmark(case)
     dt = _time_step(case, params, bridge, vehicle_hz, max_speed, rough, warnings)
-    _check_history(case, t_end, dt, n_dof, len(sensors), n_wheels)
+    _check_history(case, t_end, dt, n_dof, len(sensors), n_wheels, bridge.ndof)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
     t = np.arange(n_steps + 1) * dt
     lo, hi = _wheel_range(models, motions, t[-1])

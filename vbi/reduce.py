@@ -234,6 +234,8 @@ class LoadTable:
 
 #: Steps per block of the sensor products (a whole solo march is taken in blocks).
 _BLOCK = 2048
+#: Values (steps × rows) per block of the static reference: bounds its working memory.
+_STATIC_ENTRIES = 2**18
 
 
 def wheel_points(contact) -> tuple[np.ndarray, np.ndarray, int]:
@@ -410,8 +412,9 @@ class Reducer:
         extremes = {
             q.key: (np.full(n_env, -np.inf), np.full(n_env, np.inf)) for q in env.quantities
         }
-        for lo in range(0, n_t, _BLOCK):
-            hi = min(n_t, lo + _BLOCK)
+        block = max(16, min(_BLOCK, _STATIC_ENTRIES // max(self.nb, env.n_rows, 1)))
+        for lo in range(0, n_t, block):
+            hi = min(n_t, lo + block)
             u = self._static_dofs(b, lo, hi)
             for key, out in sensors.items():
                 out[lo:hi] = ops.static(key, u, loads, self.tables[b], lo)

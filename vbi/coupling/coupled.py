@@ -63,6 +63,7 @@ class CoupledMethod(CouplingMethod):
 
     name = "coupled"
     options = (CONTACT_OPTION,)
+    streams = True
 
     def check_applicable(self) -> None:
         if (self.system.kind == CoupledSystem.RIGID).any():
@@ -76,33 +77,36 @@ class CoupledMethod(CouplingMethod):
         nm = system.newmark
         c = system.contact
         nb = system.nb
-        n_t = len(c.t)
         M = sp.block_diag([system.Mb, sp.csr_matrix(system.Mv)], format="csr")
         C0 = sp.block_diag([system.Cb, sp.csr_matrix(system.Cv)], format="csr")
         K0 = sp.block_diag([system.Kb, sp.csr_matrix(system.Kv)], format="csr")
         F0 = np.concatenate([np.zeros(nb), system.gravity])
-        state, lam_hist = self.state, self.contact_force
         rows = _wheel_rows(system)
-        for k in range(1, n_t):
-            Kc, Cc, Fc = _contact_matrices(system, k, rows)
-            K = K0 + Kc
-            C = C0 + Cc
-            khat = (K + nm.a0 * M + nm.a1 * C).tocsc()
-            q, qd, qdd = state[k - 1]
-            rhs = (
-                F0
-                + Fc
-                + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
-                + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
-            )
-            lu = spla.splu(khat)
-            self.work.factorizations += 1
-            q1 = lu.solve(rhs)
-            self.work.solves += 1
-            acc = nm.a0 * (q1 - q) - nm.a2 * qd - nm.a3 * qdd
-            vel = qd + nm.dt * ((1 - nm.gamma) * qdd + nm.gamma * acc)
-            state[k] = (q1, vel, acc)
-            lam_hist[k] = system.contact_force(q1, vel, k)
-            self.step_done(k)
-        if self.opts["contact"] == "unilateral":
-            refuse_lift_off(self.name, c.t, lam_hist, system.kind != CoupledSystem.FORCE)
+        unilateral = self.opts["contact"] == "unilateral"
+        for lo, hi, state, lam_hist in self.window.chunks(self.chunk):
+            for k in range(lo, hi):
+                j = k - lo + 1  # row of step k in the chunk
+                Kc, Cc, Fc = _contact_matrices(system, k, rows)
+                K = K0 + Kc
+                C = C0 + Cc
+                khat = (K + nm.a0 * M + nm.a1 * C).tocsc()
+                q, qd, qdd = state[j - 1]
+                rhs = (
+                    F0
+                    + Fc
+                    + M @ (nm.a0 * q + nm.a2 * qd + nm.a3 * qdd)
+                    + C @ (nm.a1 * q + nm.a4 * qd + nm.a5 * qdd)
+                )
+                lu = spla.splu(khat)
+                self.work.factorizations += 1
+                q1 = lu.solve(rhs)
+                self.work.solves += 1
+                acc = nm.a0 * (q1 - q) - nm.a2 * qd - nm.a3 * qdd
+                vel = qd + nm.dt * ((1 - nm.gamma) * qdd + nm.gamma * acc)
+                state[j] = (q1, vel, acc)
+                lam_hist[j] = system.contact_force(q1, vel, k)
+                self.step_done(k)
+            if unilateral:  # a wheel in tension: refused (before the chunk is handed on)
+                refuse_lift_off(
+                    self.name, c.t[lo:hi], lam_hist[1:], system.kind != CoupledSystem.FORCE
+                )

@@ -110,20 +110,26 @@ def newmark_march(
 
 
 def contact_points(
-    system: CoupledSystem, u: np.ndarray | None, ud: np.ndarray | None
+    system: CoupledSystem, u: np.ndarray | None, ud: np.ndarray | None, lo: int = 0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Heights s (m) and rates ṡ (m/s) of the tyres' lower ends, each (n_t, n_wheels).
+    """Heights s (m) and rates ṡ (m/s) of the tyres' lower ends, each (m, n_wheels).
 
-    ``u``, ``ud`` are the bridge's displacement and velocity histories (n_t, nb); None for
-    the rigid road (s = r, ṡ = ṙ).
+    ``u``, ``ud`` are the bridge's displacement and velocity histories (m, nb) at the steps
+    lo … lo + m − 1 (default: the whole history); None for the rigid road (s = r, ṡ = ṙ).
     """
     c = system.contact
     if u is None:
         return c.road.copy(), c.road_rate.copy()
-    k = np.arange(len(c.t))[:, None, None]
-    under = u[k, c.dofs]  # (n_t, n_wheels, width)
-    s = (c.w * under).sum(2) + c.road
-    sd = (c.w * ud[k, c.dofs]).sum(2) + c.velocity * (c.dw * under).sum(2) + c.road_rate
+    hi = lo + len(u)
+    dofs, w = c.dofs[lo:hi], c.w[lo:hi]
+    k = np.arange(len(u))[:, None, None]
+    under = u[k, dofs]  # (m, n_wheels, width)
+    s = (w * under).sum(2) + c.road[lo:hi]
+    sd = (
+        (w * ud[k, dofs]).sum(2)
+        + c.velocity[lo:hi] * (c.dw[lo:hi] * under).sum(2)
+        + c.road_rate[lo:hi]
+    )
     return s, sd
 
 
@@ -201,16 +207,55 @@ class BridgeAlone:
     def march(self, start: np.ndarray, lam: np.ndarray) -> np.ndarray:
         """Bridge states (n_t, 3, nb) under contact forces ``lam`` (n_t, n_wheels; N, compr. +).
 
-        ``start`` is the bridge's state at t₀ (3, nb).
+        ``start`` is the bridge's state at t₀ (3, nb). The whole history: :meth:`steps`
+        marches a chunk of it.
+        """
+        return self.steps(start, lam, 1, len(self.system.contact.t))
+
+    def steps(self, prev: np.ndarray, lam: np.ndarray, lo: int, hi: int) -> np.ndarray:
+        """Bridge states (hi − lo + 1, 3, nb) of steps lo − 1 (``prev``, (3, nb)) … hi − 1
+        under the contact forces ``lam`` (n_t, n_wheels; N, compr. +; rows lo … hi − 1 read).
         """
         c = self.system.contact
-        n_t = len(c.t)
-        loads = np.zeros((n_t, self.system.nb))
-        k = np.broadcast_to(np.arange(n_t)[:, None, None], c.dofs.shape)
-        np.add.at(loads, (k, c.dofs), -c.w * lam[:, :, None])
+        m = hi - lo
+        loads = np.zeros((m + 1, self.system.nb))  # row 0: step lo − 1, not applied
+        k = np.broadcast_to(np.arange(1, m + 1)[:, None, None], c.dofs[lo:hi].shape)
+        np.add.at(loads, (k, c.dofs[lo:hi]), -c.w[lo:hi] * lam[lo:hi, :, None])
         forced = np.asarray(self.solver.solve(np.asfortranarray(loads.T))).T
         free = self._free if self.R is None else self.R
-        return newmark_march(free, forced, start, self.system.newmark)
+        return newmark_march(free, forced, prev, self.system.newmark)
+
+
+def bridge_contact_points(
+    bridge: BridgeAlone, start: np.ndarray, lam: np.ndarray, chunk: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The contact points s, ṡ (n_t, n_wheels) of :func:`contact_points` with the bridge
+    marched alone under ``lam`` from ``start`` (3, nb), chunk by chunk: the bridge's history
+    is never held whole."""
+    system = bridge.system
+    n_t = len(system.contact.t)
+    s = np.empty((n_t, system.n_wheels))
+    sd = np.empty_like(s)
+    s[:1], sd[:1] = contact_points(system, start[None, 0], start[None, 1])
+    prev = start
+    for lo in range(1, n_t, chunk):
+        hi = min(n_t, lo + chunk)
+        u = bridge.steps(prev, lam, lo, hi)
+        s[lo:hi], sd[lo:hi] = contact_points(system, u[1:, 0], u[1:, 1], lo)
+        prev = u[-1]
+    return s, sd
+
+
+def stream_bridge(window, bridge: BridgeAlone, lam_bridge, z, lam, chunk: int) -> None:
+    """March the bridge alone under ``lam_bridge`` (n_t, n_wheels) through ``window``
+    (:class:`~vbi.coupling.stream.Window`) with the vehicles' states ``z`` (n_t, 3, nv) and
+    the contact forces ``lam`` (n_t, n_wheels) of the same steps."""
+    nb = bridge.system.nb
+    for lo, hi, state, force in window.chunks(chunk):
+        u = bridge.steps(state[0, :, :nb], lam_bridge, lo, hi)
+        state[1:, :, :nb] = u[1:]
+        state[1:, :, nb:] = z[lo:hi]
+        force[1:] = lam[lo:hi]
 
 
 def _aitken(omega: float, res: np.ndarray, res_old: np.ndarray | None) -> float:
@@ -231,10 +276,17 @@ class HistoryMethod(CouplingMethod):
     the first update; Aitken adapts it), ``on_nonconvergence`` ("fail" raises
     :class:`CouplingDidNotConverge`, "warn" keeps the last sweep with a warning). ``sweeps``
     holds the number of sweeps; the per-step ``iterations`` are None.
+
+    Memory: the sweeps need whole histories by nature, but only at the contact points: the
+    contact-force history and the contact points (n_t × n_wheels each) and the vehicles'
+    states (n_t × 3 × nv) are held between sweeps, the bridge is marched chunk by chunk
+    (:func:`bridge_contact_points`), and once the sweeps have converged its final march
+    (one more bridge march, under the forces of the last sweep) is streamed to the sink.
     """
 
     name = "iterative-history"
     options = (*ITERATION_OPTIONS, CONTACT_OPTION)
+    streams = True
 
     def check_applicable(self) -> None:
         if (self.system.kind == CoupledSystem.RIGID).any():
@@ -259,8 +311,9 @@ class HistoryMethod(CouplingMethod):
         omega, res_old, converged = self.opts["relaxation"], None, False
         sweeps, change = 0, float("nan")
         for sweeps in range(1, max_iterations + 1):  # noqa: B007  (used after the loop)
-            u = bridge.march(start[:, :nb], lam)
-            z, new = vehicles.march(start[:, nb:], *contact_points(system, u[:, 0], u[:, 1]))
+            lam_bridge = lam  # the forces the bridge is marched under in this sweep
+            s, sd = bridge_contact_points(bridge, start[:, :nb], lam, self.chunk)
+            z, new = vehicles.march(start[:, nb:], s, sd)
             new[0] = lam0
             res = new - lam
             change = float(np.abs(res).max(initial=0.0))
@@ -286,5 +339,4 @@ class HistoryMethod(CouplingMethod):
             self.warnings.append(message)
         if self.opts["contact"] == "unilateral":
             refuse_lift_off(self.name, system.contact.t, lam, system.kind != CoupledSystem.FORCE)
-        self.state = np.concatenate([u, z], axis=2)
-        self.contact_force = lam
+        stream_bridge(self.window, bridge, lam_bridge, z, lam, self.chunk)

@@ -70,6 +70,7 @@ class IterativeMethod(CouplingMethod):
 
     name = "iterative"
     options = (*ITERATION_OPTIONS, CONTACT_OPTION)
+    streams = True
 
     def march(self) -> None:
         system = self.system
@@ -94,7 +95,6 @@ class IterativeMethod(CouplingMethod):
         Gt_ct = G.T * ct
         a0, a1 = nm.a0, nm.a1
         HG = eff.HG
-        state, lam_hist = self.state, self.contact_force
         iterations = np.zeros(n_t - 1, dtype=int)
         unilateral = self.opts["contact"] == "unilateral" and bool((~force).any()) and nv > 0
         self.stats["contact"] = self.opts["contact"]
@@ -114,74 +114,81 @@ class IterativeMethod(CouplingMethod):
         else:
             kkt_inv, _ = vehicle_kkt_inverse(system, eff, self.work)
         unconverged = 0
-        for k in range(1, n_t):
-            prev = state[k - 1]
-            hg = HG @ prev
-            ub = solver.solve(P_b[0] @ prev[0, :nb] + P_b[1] @ prev[1, :nb] + P_b[2] @ prev[2, :nb])
-            fv = (
-                system.gravity
-                + P_v[0] @ prev[0, nb:]
-                + P_v[1] @ prev[1, nb:]
-                + P_v[2] @ prev[2, nb:]
-            )
-            d, w, dw = c.dofs[k], c.w[k], c.dw[k]
-            xdot, r, rd = c.velocity[k], c.road[k], c.road_rate[k]
-            lam = 2 * lam_hist[k - 1] - lam_hist[k - 2] if k >= 2 else lam_hist[k - 1].copy()
-            lam[force] = system.fixed_load[force]
-            omega = relaxation
-            res_old = None
-            if unilateral:
-                zbar = Rv @ prev[:, nb:].ravel() + zg
-                base = -(G @ zbar) - rho * (G @ hg[0][nb:])
-            it = 0
-            for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)
-                fb = np.zeros(nb)
-                np.add.at(fb, d.ravel(), -(w * lam[:, None]).ravel())
-                u = ub + solver.solve(fb)
-                ud = a1 * u + hg[0][:nb]
-                s = (w * u[d]).sum(1) + r
-                sd = (w * ud[d]).sum(1) + xdot * (dw * u[d]).sum(1) + rd
+        before = None  # contact forces of step lo − 2 (the extrapolation's first point)
+        for lo, hi, state, lam_hist in self.window.chunks(self.chunk):
+            for k in range(lo, hi):
+                j = k - lo + 1  # row of step k in the chunk
+                prev = state[j - 1]
+                hg = HG @ prev
+                ub = solver.solve(
+                    P_b[0] @ prev[0, :nb] + P_b[1] @ prev[1, :nb] + P_b[2] @ prev[2, :nb]
+                )
+                fv = (
+                    system.gravity
+                    + P_v[0] @ prev[0, nb:]
+                    + P_v[1] @ prev[1, nb:]
+                    + P_v[2] @ prev[2, nb:]
+                )
+                d, w, dw = c.dofs[k], c.w[k], c.dw[k]
+                xdot, r, rd = c.velocity[k], c.road[k], c.road_rate[k]
+                older = lam_hist[j - 2] if j >= 2 else before
+                lam = 2 * lam_hist[j - 1] - older if k >= 2 else lam_hist[j - 1].copy()
+                lam[force] = system.fixed_load[force]
+                omega = relaxation
+                res_old = None
                 if unilateral:
-                    e_s = np.where(tyre, (kt * s + ct * sd) / D, np.where(rigid, s, 0.0))
-                    rhs = np.where(force, system.fixed_load, base + e_s)
-                    new_lam, active = active_set_solve(H, rhs, free, active)
-                    z = zbar + Zg @ new_lam
+                    zbar = Rv @ prev[:, nb:].ravel() + zg
+                    base = -(G @ zbar) - rho * (G @ hg[0][nb:])
+                it = 0
+                for it in range(1, max_iterations + 1):  # noqa: B007  (it is used after the loop)
+                    fb = np.zeros(nb)
+                    np.add.at(fb, d.ravel(), -(w * lam[:, None]).ravel())
+                    u = ub + solver.solve(fb)
+                    ud = a1 * u + hg[0][:nb]
+                    s = (w * u[d]).sum(1) + r
+                    sd = (w * ud[d]).sum(1) + xdot * (dw * u[d]).sum(1) + rd
+                    if unilateral:
+                        e_s = np.where(tyre, (kt * s + ct * sd) / D, np.where(rigid, s, 0.0))
+                        rhs = np.where(force, system.fixed_load, base + e_s)
+                        new_lam, active = active_set_solve(H, rhs, free, active)
+                        z = zbar + Zg @ new_lam
+                    else:
+                        rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
+                        sol = kkt_inv @ rhs
+                        z = sol[:nv]
+                        zd = a1 * z + hg[0][nb:]
+                        new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
+                        new_lam[rigid] = sol[nv:]
+                        new_lam[force] = system.fixed_load[force]
+                    res = new_lam - lam
+                    scale = max(float(np.abs(new_lam).max(initial=0.0)), 1.0)
+                    if float(np.abs(res).max(initial=0.0)) <= tolerance * scale:
+                        lam = new_lam
+                        break
+                    if res_old is not None:
+                        dres = res - res_old
+                        denom = float(dres @ dres)
+                        if denom > 0:
+                            omega = -omega * float(res_old @ dres) / denom
+                    lam = lam + omega * res
+                    res_old = res
                 else:
-                    rhs = np.concatenate([fv + Gt_kt @ s + Gt_ct @ sd, s[rigid]])
-                    sol = kkt_inv @ rhs
-                    z = sol[:nv]
-                    zd = a1 * z + hg[0][nb:]
-                    new_lam = kt * (s - G @ z) + ct * (sd - G @ zd)
-                    new_lam[rigid] = sol[nv:]
-                    new_lam[force] = system.fixed_load[force]
-                res = new_lam - lam
-                scale = max(float(np.abs(new_lam).max(initial=0.0)), 1.0)
-                if float(np.abs(res).max(initial=0.0)) <= tolerance * scale:
-                    lam = new_lam
-                    break
-                if res_old is not None:
-                    dres = res - res_old
-                    denom = float(dres @ dres)
-                    if denom > 0:
-                        omega = -omega * float(res_old @ dres) / denom
-                lam = lam + omega * res
-                res_old = res
-            else:
-                unconverged += 1
-                if on_nonconvergence == "fail":
-                    raise CouplingDidNotConverge(
-                        f"iterative coupling did not converge to {tolerance:g} in "
-                        f"{max_iterations} iterations at t = {c.t[k]:.6g} s (step {k}); "
-                        "loosen solver.tolerance, raise solver.max_iterations, or use "
-                        "coupling: lagrange"
-                    )
-            iterations[k - 1] = it
-            new = state[k]
-            new[0, :nb], new[0, nb:] = u, z
-            new[1] = a1 * new[0] + hg[0]
-            new[2] = a0 * new[0] + hg[1]
-            lam_hist[k] = lam
-            self.step_done(k)
+                    unconverged += 1
+                    if on_nonconvergence == "fail":
+                        raise CouplingDidNotConverge(
+                            f"iterative coupling did not converge to {tolerance:g} in "
+                            f"{max_iterations} iterations at t = {c.t[k]:.6g} s (step {k}); "
+                            "loosen solver.tolerance, raise solver.max_iterations, or use "
+                            "coupling: lagrange"
+                        )
+                iterations[k - 1] = it
+                new = state[j]
+                new[0, :nb], new[0, nb:] = u, z
+                new[1] = a1 * new[0] + hg[0]
+                new[2] = a0 * new[0] + hg[1]
+                lam_hist[j] = lam
+                self.step_done(k)
+            before = lam_hist[hi - lo - 1].copy()  # step hi − 2
         self.step_iterations = iterations
         self.work.iterations += int(iterations.sum())
         self.stats["unconverged_steps"] = unconverged

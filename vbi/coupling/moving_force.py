@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from vbi.coupling.effective import EffectiveMatrices, effective_matrices, vehicle_inverse
-from vbi.coupling.history import BridgeAlone, VehiclesAlone, contact_points
+from vbi.coupling.history import BridgeAlone, VehiclesAlone, contact_points, stream_bridge
 from vbi.coupling.method import CouplingMethod, Work
 from vbi.coupling.system import CoupledSystem
 from vbi.coupling.unilateral import CONTACT_OPTION, active_set_solve
@@ -35,6 +35,7 @@ class MovingForceMethod(CouplingMethod):
 
     name = "moving-force"
     options = (CONTACT_OPTION,)
+    streams = True
 
     def march(self) -> None:
         system = self.system
@@ -49,10 +50,8 @@ class MovingForceMethod(CouplingMethod):
         self.stats["contact"] = self.opts["contact"]
         if self.opts["contact"] == "unilateral" and (lam[:, free] < 0.0).any():
             z, lam = vehicles_on_road(system, eff, self.start[:, nb:], self.lam0, self.work)
-        u = bridge.march(self.start[:, :nb], lam)
         self.stats["bridge_solver"] = bridge.solver.name
-        self.state = np.concatenate([u, z], axis=2)
-        self.contact_force = lam
+        stream_bridge(self.window, bridge, lam, z, lam, self.chunk)
 
 
 def vehicles_on_road(
