@@ -62,7 +62,7 @@ LIMITS: dict[str, Limit] = {
             "VBI_MAX_HISTORY_BYTES",
             4 * 2**30,
             "bytes",
-            "memory of a run's histories (steps x DOFs x 3 plus kept outputs, float64)",
+            "memory of the histories a run holds (kept outputs and the march's window, float64)",
         ),
         Limit(
             "road_samples",
