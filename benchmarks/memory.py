@@ -14,6 +14,24 @@ limit: 2 ms), at 1.12 m/s (a crawl, as in the issue) from 15 m before the bridge
 ``vbi run CASE -o OUT.h5`` process; its peak resident set comes from
 ``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss`` (each run in its own helper process, so
 that the figure is that run's alone), with the file's size.
+
+Measured (December 2026, 2 cores shared with other work; 56,746 steps):
+
+======  =====================  ==========================  =========
+every   peak RSS before (MiB)  after: streamed march (MiB)  file (MB)
+======  =====================  ==========================  =========
+100     2402                   359                          33.4
+10      2417                   385                          66.3
+1       2572                   1141                         375.1
+======  =====================  ==========================  =========
+
+Before, the march held its whole state (56,747 × 3 × 815 floats, 1.1 GB) and the static
+reference its whole DOF history and envelope values; after, the march streams into the
+reducer (a window of 513 steps) and the static reference is solved in blocks. What remains
+is what the results keep (the bridge's DOFs and deflections every ``every`` steps; sensors,
+wheels and vehicles at every step), the contact history built before the march
+(n_t × n_wheels × 4 weights, ~75 MiB here) and the interpreter with its libraries (~77 MiB).
+The file's size scales with ``every`` down to its per-step part (~30 MB here).
 """
 
 from __future__ import annotations
