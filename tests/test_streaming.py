@@ -105,6 +105,19 @@ def test_a_streamed_run_gives_the_results_of_the_whole_march():
     assert streamed.bridge_dofs.shape[0] == len(range(0, streamed.steps + 1, 3))
 
 
+def test_a_run_shorter_than_one_chunk_keeps_its_first_step():
+    """The whole march in one chunk: the reducer keeps views of it (no copy), which the window
+    must not overwrite afterwards."""
+    prep = _prep(dt=1e-2)
+    assert len(prep.contact.t) < 512
+    streamed = run_prepared(prep, "lagrange")
+    whole = reduce_results(prep, march(prep.system, "lagrange"))
+    np.testing.assert_array_equal(streamed.contact_force, whole.contact_force)
+    np.testing.assert_array_equal(streamed.bridge_dofs, whole.bridge_dofs)
+    for a, b in zip(streamed.vehicle_dofs, whole.vehicle_dofs, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
 @pytest.mark.parametrize("method", sorted(METHODS))
 def test_a_streaming_method_holds_at_most_one_chunk_of_steps(method):
     system = _prep().system

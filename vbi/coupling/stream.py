@@ -13,7 +13,9 @@ next chunk, the finished one is checked for divergence
 (:func:`~vbi.coupling.divergence.check_march`: a non-finite state or unbounded contact
 forces are a :class:`~vbi.coupling.errors.MarchFailed` at its step) and handed to the sink,
 ``sink(lo, states (m, 3, n), forces (m, n_wheels))`` (step 0 included in the first call), and
-its last row becomes row 0 of the next.
+its last row becomes row 0 of the next. The buffers are reused for the next chunk (a sink
+copies what it keeps), never after the last one: a sink given the whole march in one call
+(lo = 0, m = n_t) may keep views of it, as :class:`vbi.reduce.Reducer` does.
 
 Two storages, one code path for the methods:
 
@@ -131,7 +133,8 @@ class Window:
         check_march(self.t, state, force, self.scale, lo - 1 + first)
         if self.sink is not None:
             self.sink(lo - 1 + first, state, force)
-            self._state[0], self._force[0] = self._state[m], self._force[m]
+            if hi < self.n_t:  # the last chunk's rows are left as the sink saw them
+                self._state[0], self._force[0] = self._state[m], self._force[m]
         self.done = hi
 
     def put(self, lo: int, states: np.ndarray, forces: np.ndarray) -> None:
