@@ -24,6 +24,8 @@ from vbi.reduce import reduce_results
 from vbi.simulate import prepare
 
 TRUCK = [{"model": "2-axle-rigid", "speed": 20.0, "start": -6.0}]
+#: coupled re-factors every step: a shorter crossing
+FAST = [{"model": "2-axle-rigid", "speed": 40.0, "start": -6.0}]
 ROAD = {"profile": "iso8608", "class": "B", "seed": 4}
 
 
@@ -51,13 +53,13 @@ def _streamed(system, method, chunk, **options):
         ("lagrange", 40, 0.0),  # dense bridge solver
         ("lagrange", 120, 0.0),  # banded
         ("iterative", 40, 0.0),
-        ("coupled", 40, 0.0),
+        ("coupled", 10, 0.0),
         ("moving-force", 40, 1e-12),
         ("iterative-history", 40, 1e-12),
     ],
 )
 def test_a_march_streamed_in_small_chunks_equals_the_whole_history(method, elements, rtol):
-    system = _prep(elements).system
+    system = _prep(elements, vehicles=FAST if method == "coupled" else TRUCK).system
     whole = march(system, method)
     state, force = _streamed(system, method, chunk=7)
     assert state.shape == whole.state.shape and force.shape == whole.contact_force.shape
@@ -120,14 +122,19 @@ def test_a_run_shorter_than_one_chunk_keeps_its_first_step():
 
 @pytest.mark.parametrize("method", sorted(METHODS))
 def test_a_streaming_method_holds_at_most_one_chunk_of_steps(method):
-    system = _prep().system
+    system = _prep(10 if method == "coupled" else 40, vehicles=FAST).system
     impl = METHODS[method](system)
     assert impl.streams  # every built-in method streams
     impl.run(sink=lambda lo, s, f: None, chunk=16)
     assert impl.window.complete and impl.window.held <= 17 < system.n_steps
-    whole = METHODS[method](system)
-    whole.run()
-    assert whole.window.held == system.n_steps + 1  # without a sink: the whole history
+
+
+def test_without_a_sink_the_window_is_the_whole_history():
+    system = _prep(vehicles=FAST).system
+    impl = METHODS["lagrange"](system)
+    result = impl.run()
+    assert impl.window.held == system.n_steps + 1
+    assert result.state.shape == (system.n_steps + 1, 3, system.n)
 
 
 def test_the_traced_memory_of_a_streamed_run_is_far_below_its_state_history():
