@@ -29,9 +29,10 @@ FAST = [{"model": "2-axle-rigid", "speed": 40.0, "start": -6.0}]
 ROAD = {"profile": "iso8608", "class": "B", "seed": 4}
 
 
-def _prep(elements=40, dt=2e-3, vehicles=TRUCK, **kw):
+def _prep(elements=40, dt=2e-3, vehicles=TRUCK, newmark=None, **kw):
     bridge = dict(SS25, elements_per_span=elements, damping={"ratio": 0.02})
-    return prepare(make_case(bridge=bridge, vehicles=vehicles, road=ROAD, solver={"dt": dt}, **kw))
+    solver = {"dt": dt} if newmark is None else {"dt": dt, "newmark": newmark}
+    return prepare(make_case(bridge=bridge, vehicles=vehicles, road=ROAD, solver=solver, **kw))
 
 
 def _streamed(system, method, chunk, **options):
@@ -67,6 +68,32 @@ def test_a_march_streamed_in_small_chunks_equals_the_whole_history(method, eleme
         scale = np.abs(want).max(axis=0, keepdims=True) + 1e-300
         assert np.abs(got - want).max() <= rtol * scale.max(), method
         assert (np.abs(got - want) <= rtol * scale).all(), method
+
+
+@pytest.mark.parametrize("method", ["lagrange", "iterative", "moving-force", "iterative-history"])
+def test_a_generalized_alpha_march_streamed_in_small_chunks_equals_the_whole_history(method):
+    """The blended schemes read the previous step's forces: across chunk boundaries too.
+
+    A dense Lagrange bridge takes the previous step's response K̂⁻¹Nᵀλ from its chunk's
+    operators, or at a chunk's first step from K̂⁻¹ itself: the same number to round-off,
+    which the accelerations (a0 = 4/Δt² ≈ 1e6) amplify; with the default chunk the streamed
+    march is the whole march bit for bit."""
+    newmark = {"scheme": "generalized-alpha", "rho_inf": 0.5}
+    for elements in (40, 120) if method == "lagrange" else (40,):  # dense and banded
+        system = _prep(elements, newmark=newmark).system
+        assert system.newmark.blended
+        whole = march(system, method)
+        state, force = _streamed(system, method, chunk=7)
+        for got, want, rtol in (
+            (state[:, 0], whole.state[:, 0], 1e-12),
+            (force, whole.contact_force, 1e-12),
+            (state[:, 1:], whole.state[:, 1:], 1e-10),
+        ):
+            scale = np.abs(want).max(axis=0, keepdims=True) + 1e-300
+            assert (np.abs(got - want) <= rtol * scale).all(), (method, elements)
+        if method == "lagrange":
+            state, force = _streamed(system, method, chunk=512)
+            np.testing.assert_array_equal(state, whole.state)
 
 
 def test_unilateral_lift_off_across_chunk_boundaries_is_unchanged():

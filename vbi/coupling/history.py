@@ -133,6 +133,17 @@ def contact_points(
     return s, sd
 
 
+def _unblend(mu: np.ndarray, start: np.ndarray, blend: float) -> np.ndarray:
+    """λ (n_t, m) with λ_0 = ``start`` and λ_k = μ_k − r λ_{k−1} for k ≥ 1 (one IIR filter)."""
+    from scipy.signal import lfilter
+
+    out = np.empty_like(mu)
+    out[0] = start
+    if len(mu) > 1:
+        out[1:] = lfilter([1.0], [1.0, blend], mu[1:], axis=0, zi=-blend * start[None, :])[0]
+    return out
+
+
 class VehiclesAlone:
     """Every vehicle on its grounded tyres, marched alone over prescribed contact points.
 
@@ -150,13 +161,15 @@ class VehiclesAlone:
         self.solves = 0
 
     def march(
-        self, start: np.ndarray, s: np.ndarray, sd: np.ndarray
+        self, start: np.ndarray, s: np.ndarray, sd: np.ndarray, lam0: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """Vehicle states (n_t, 3, nv) and contact forces (n_t, n_wheels; N, compression +).
 
         ``start`` is the vehicles' state at t₀ (3, nv); ``s``, ``sd`` from :func:`contact_points`.
         Row 0 of the forces is the tyre law at the start state (rigid contacts: 0); callers
         replace it by the initial forces of :func:`~vbi.coupling.initial.initial_state`.
+        With a generalised-α scheme the rigid contacts' forces need those, ``lam0``: the
+        constraint gives μ_k = λ_k + r λ_{k−1}, from which λ_k follows step by step.
         """
         sy = self.system
         nv = sy.nv
@@ -169,6 +182,9 @@ class VehiclesAlone:
         if nv == 0:
             return np.zeros((len(s), 3, 0)), lam
         rhs = np.concatenate([sy.gravity + (kt * s + ct * sd) @ sy.G, s[:, rigid]], axis=1)
+        blend = sy.newmark.load_blend
+        if blend:  # generalised-α: each step's loads are f_k + r f_{k−1}
+            rhs[1:, :nv] += blend * rhs[:-1, :nv]
         inp = rhs @ self.kkt_inverse.T
         R = self.R[:nv]
         state = newmark_march(R, inp[:, :nv], start, sy.newmark)
@@ -177,6 +193,9 @@ class VehiclesAlone:
         if rigid.any():
             flat = state[:-1].reshape(len(s) - 1, -1)
             lam[1:, rigid] = flat @ self.R[nv:].T + inp[1:, nv:]
+            if blend:  # λ_k = μ_k − r λ_{k−1} from the start forces
+                start_rigid = np.zeros(int(rigid.sum())) if lam0 is None else lam0[rigid]
+                lam[:, rigid] = _unblend(lam[:, rigid], start_rigid, blend)
         return state, lam
 
 
@@ -218,9 +237,12 @@ class BridgeAlone:
         """
         c = self.system.contact
         m = hi - lo
-        loads = np.zeros((m + 1, self.system.nb))  # row 0: step lo − 1, not applied
-        k = np.broadcast_to(np.arange(1, m + 1)[:, None, None], c.dofs[lo:hi].shape)
-        np.add.at(loads, (k, c.dofs[lo:hi]), -c.w[lo:hi] * lam[lo:hi, :, None])
+        loads = np.zeros((m + 1, self.system.nb))  # row 0: step lo − 1 (applied only blended)
+        k = np.broadcast_to(np.arange(m + 1)[:, None, None], c.dofs[lo - 1 : hi].shape)
+        np.add.at(loads, (k, c.dofs[lo - 1 : hi]), -c.w[lo - 1 : hi] * lam[lo - 1 : hi, :, None])
+        blend = self.system.newmark.load_blend
+        if blend:  # generalised-α: each step's loads are f_k + r f_{k−1}
+            loads[1:] += blend * loads[:-1]
         forced = np.asarray(self.solver.solve(np.asfortranarray(loads.T))).T
         free = self._free if self.R is None else self.R
         return newmark_march(free, forced, prev, self.system.newmark)
@@ -306,14 +328,14 @@ class HistoryMethod(CouplingMethod):
         vehicles = self.track(VehiclesAlone(system, eff))
         bridge = BridgeAlone(system, eff)
         self.track(bridge.solver)
-        z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None))
+        z, lam = vehicles.march(start[:, nb:], *contact_points(system, None, None), lam0)
         lam[0] = lam0
         omega, res_old, converged = self.opts["relaxation"], None, False
         sweeps, change = 0, float("nan")
         for sweeps in range(1, max_iterations + 1):  # noqa: B007  (used after the loop)
             lam_bridge = lam  # the forces the bridge is marched under in this sweep
             s, sd = bridge_contact_points(bridge, start[:, :nb], lam, self.chunk)
-            z, new = vehicles.march(start[:, nb:], s, sd)
+            z, new = vehicles.march(start[:, nb:], s, sd, lam0)
             new[0] = lam0
             res = new - lam
             change = float(np.abs(res).max(initial=0.0))

@@ -19,6 +19,12 @@ number of steps. Because the wheels' positions are prescribed, the matrices of t
 systems (and, for a dense K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
 in vectorised chunks before the loop reaches them; inside the loop each step is a handful of
 gathers and small products (``benchmarks/crossing.py``).
+
+With a generalised-α scheme (:mod:`vbi.integrate`) the same algebra holds with the scheme's
+K̂ and predictor blocks, and the contact forces enter equilibrium blended,
+(1 − αf) λ₁ + αf λ₀: divided by (1 − αf), the small system keeps its matrix, and the previous
+step's forces at their previous positions, times r = αf/(1 − αf), are a known load in q̄
+(:func:`_previous_forces`). Still two factorisations.
 """
 
 from __future__ import annotations
@@ -39,11 +45,15 @@ _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
 
 
-def _march_forces(window, c, solver, R, P_b, update, loads, step_done, size=_CHUNK) -> None:
+def _march_forces(
+    window, c, solver, R, P_b, update, loads, step_done, blend=0.0, size=_CHUNK
+) -> None:
     """The loop for prescribed contact forces (moving forces): no small system to solve.
 
-    ``window`` is the march's :class:`~vbi.coupling.stream.Window`: in each chunk, row j of
-    ``state`` and ``lam_hist`` is step lo + j − 1."""
+    ``blend`` = r = αf/(1 − αf) of a generalised-α scheme: the previous step's forces at
+    their positions are a known load, weighted by r. ``window`` is the march's
+    :class:`~vbi.coupling.stream.Window`: in each chunk, row j of ``state`` and ``lam_hist`` is
+    step lo + j − 1."""
     n_t, n_w = c.w.shape[:2]
     dense = solver.predicts_by_inverse
     width = c.width
@@ -61,9 +71,13 @@ def _march_forces(window, c, solver, R, P_b, update, loads, step_done, size=_CHU
             if dense:
                 np.matmul(R[:nb], prev.reshape(-1), out=q1)
                 q1 -= solver.inverse[:, dflat_all[k]] @ f_all[k - lo]
+                if blend:
+                    q1 -= blend * (solver.inverse @ _nodal(c, k - 1, lam_hist[j - 1], nb))
             else:
                 fb = np.zeros(nb)
                 np.add.at(fb, dflat_all[k], -f_all[k - lo])
+                if blend:
+                    fb -= blend * _nodal(c, k - 1, lam_hist[j - 1], nb)
                 q1[:] = solver.solve(P_b[0] @ prev[0] + P_b[1] @ prev[1] + P_b[2] @ prev[2] + fb)
             np.matmul(update, rows[3 * j - 3 : 3 * j + 1], out=new[1:])
             step_done(k)
@@ -117,6 +131,30 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     return np.linalg.inv(S), response
 
 
+def _nodal(c, k: int, lam, nb: int) -> np.ndarray:
+    """Σ N_iᵀ λ_i (nb,): contact forces ``lam`` (N) at the wheels' positions of time index k."""
+    return np.bincount(c.dofs[k].ravel(), weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
+
+
+def _previous_forces(pred, k, j, lam, c, solver, response, prior) -> None:
+    """Add to the prediction [q̄, V] of step k the response to the previous step's contact
+    forces ``lam`` at their positions, weighted by r = αf/(1 − αf) (generalised-α only).
+
+    ``prior`` = (r, P): P (nv + n_w, n_w) gives the vehicles' part and the vehicle rows; the
+    bridge's part −r K̂_b⁻¹ Σ N_iᵀ λ_i of a dense bridge comes from the previous step's
+    responses when they are in this chunk (else from K̂_b⁻¹); the banded loop folds it into its
+    solve instead.
+    """
+    nb = solver.n
+    pred[nb:] += prior[1] @ lam
+    if not solver.predicts_by_inverse:
+        return
+    if j > 0:
+        pred[:nb] -= prior[0] * (lam @ response[j - 1][:, :nb])
+    else:
+        pred[:nb] -= prior[0] * (solver.inverse @ _nodal(c, k - 1, lam, nb))
+
+
 def _march_loop(
     window,
     c,
@@ -134,6 +172,7 @@ def _march_loop(
     forces,
     step_done,
     free=None,
+    prior=None,
     size=_CHUNK,
 ) -> None:
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
@@ -152,9 +191,13 @@ def _march_loop(
     as in bilateral contact and its forces checked at once; from its first tension (rare) it
     is marched again with the check at every step, until every wheel has landed.
 
+    ``prior`` = (r, r [K̂_v⁻¹ Gᵀ; −G K̂_v⁻¹ Gᵀ]) for a generalised-α scheme (None for plain
+    Newmark): the previous step's contact forces enter the prediction as a known load.
+
     The steps go through ``window`` (:class:`~vbi.coupling.stream.Window`) chunk by chunk: in
     a chunk lo … hi − 1, row j of ``state`` and ``lam_hist`` is step lo + j − 1.
     """
+    blend = prior[0] if prior is not None else 0.0
     n_t, n_w = c.w.shape[:2]
     unilateral = free is not None and bool(free.any())
     active = np.ones(n_w, dtype=bool)
@@ -199,8 +242,13 @@ def _march_loop(
                     np.matmul(R, prev, out=pred)
                 else:
                     np.matmul(R, state[j][:, nb:].ravel(), out=pred)
-                    qbar[:nb] = solve(P_cat @ state[j][:, :nb].ravel())
+                    fb = P_cat @ state[j][:, :nb].ravel()
+                    if blend:
+                        fb -= blend * _nodal(c, k - 1, lam_hist[j], nb)
+                    qbar[:nb] = solve(fb)
                 pred += const_k[j]
+                if blend:  # generalised-α: the previous contact forces are a known load
+                    _previous_forces(pred, k, j, lam_hist[j], c, solver, response, prior)
                 gathered[:m4] = qbar[d[j]]
                 gathered[m4:] = prev[d3[j]]
                 gathered *= coeff[j]
@@ -259,7 +307,16 @@ class LagrangeMethod(CouplingMethod):
         if bool(ops.force.all()):  # moving forces only: the multipliers are known
             update, loads = ops.effective.update, ops.load_force
             _march_forces(
-                window, c, solver, ops.R, ops.P_b, update, loads, self.step_done, self.chunk
+                window,
+                c,
+                solver,
+                ops.R,
+                ops.P_b,
+                update,
+                loads,
+                self.step_done,
+                ops.blend,
+                self.chunk,
             )
             return
         e = system.road_term()
@@ -284,5 +341,6 @@ class LagrangeMethod(CouplingMethod):
             free=(system.kind != CoupledSystem.FORCE)
             if self.opts["contact"] == "unilateral"
             else None,
+            prior=(ops.blend, ops.prior) if ops.blend else None,
             size=self.chunk,
         )
