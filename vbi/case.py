@@ -190,8 +190,7 @@ def _inline_reference(doc: Document, data: Any, path: tuple) -> Any:
     """If ``path`` runs through a bridge or vehicle reference, inline the referenced file."""
     for ref_path, kind in [(("bridge",), "bridge")] + [
         (("vehicles", i, "model"), "vehicle")
-        for i in range(len(data.get("vehicles") or []))
-        if isinstance(data.get("vehicles"), list)
+        for i in range(len(data["vehicles"]) if isinstance(data.get("vehicles"), list) else 0)
     ]:
         if len(path) > len(ref_path) and tuple(path[: len(ref_path)]) == ref_path:
             try:
@@ -263,7 +262,8 @@ def _part_problems(doc: Document, bridge_spec, vehicle_spec) -> tuple[Problem, .
     checks = []
     if isinstance(data.get("bridge"), str | dict):
         checks.append(lambda: bridge_spec(doc, data["bridge"]))
-    for i, entry in enumerate(data.get("vehicles") or []):
+    vehicles = data.get("vehicles")
+    for i, entry in enumerate(vehicles if isinstance(vehicles, list) else []):
         if isinstance(entry, dict) and isinstance(entry.get("model"), str | dict):
             checks.append(lambda i=i, model=entry["model"]: vehicle_spec(doc, i, model))
     if isinstance(data.get("road"), dict):

@@ -13,8 +13,10 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+import numpy as np
+
 from vbi import __version__
-from vbi.errors import InputError, RunError
+from vbi.errors import InputError, RunError, one_line
 
 #: Subcommand modules under vbi.commands, in the order ``vbi --help`` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -52,13 +54,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        return int(args.func(args) or 0)
+        with np.errstate(all="ignore"):  # a non-finite result is an error of its own, once
+            return int(args.func(args) or 0)
     except InputError as exc:
         for problem in exc.problems:
             print(f"error: {problem}", file=sys.stderr)
         return 1
     except RunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

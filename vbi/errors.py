@@ -7,6 +7,26 @@ from dataclasses import dataclass
 
 Path = tuple[str | int, ...]
 
+#: Longest error line the command line prints (characters); longer ones end in an ellipsis.
+MAX_LINE = 400
+
+#: Longest excerpt of a value (or a key) quoted in an error (characters).
+MAX_EXCERPT = 80
+
+
+def excerpt(value: object, limit: int = MAX_EXCERPT) -> str:
+    """``repr(value)`` on one line, cut to ``limit`` characters with an ellipsis: how an
+    error quotes what it found (a whole file read where a name was expected stays short)."""
+    text = repr(value)
+    text = " ".join(text.split()) if "\n" in text or "\r" in text else text
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
+def one_line(text: str, limit: int = MAX_LINE) -> str:
+    """``text`` as one line (line breaks become spaces) of at most ``limit`` characters."""
+    flat = " ".join(str(text).split())
+    return flat if len(flat) <= limit else flat[: limit - 1] + "…"
+
 
 def format_path(path: Sequence[str | int]) -> str:
     """Render a key path the way a user writes it: ``vehicles[0].axles[2].tyre.k``."""
@@ -15,8 +35,14 @@ def format_path(path: Sequence[str | int]) -> str:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            part = excerpt(part)[1:-1] if len(str(part)) > MAX_EXCERPT else str(part)
+            out += f".{part}" if out else part
     return out
+
+
+def _shorten(name: str) -> str:
+    """A long file name as its start and its end, an ellipsis between."""
+    return name[:MAX_EXCERPT] + "…" + name[-MAX_EXCERPT // 2 :]
 
 
 @dataclass(frozen=True)
@@ -41,13 +67,12 @@ class Problem:
     line: int | None = None
 
     def __str__(self) -> str:
-        where = self.source
+        where = self.source if len(self.source) <= 2 * MAX_EXCERPT else _shorten(self.source)
         if self.path:
             where += f": {format_path(self.path)}"
-        text = f"{where}: {self.message}"
-        if self.line is not None:
-            text += f" (line {self.line})"
-        return text
+        tail = f" (line {self.line})" if self.line is not None else ""
+        room = MAX_LINE - len("error: ") - len(tail)  # the line the command line prints
+        return one_line(f"{where}: {self.message}", room) + tail
 
 
 class InputError(Exception):

@@ -17,7 +17,21 @@ from pathlib import Path
 
 from vbi.errors import InputError, Problem
 
-__all__ = ["LIMITS", "Limit", "check_input_file", "limit", "over_limit", "read_input_bytes"]
+__all__ = [
+    "LIMITS",
+    "Limit",
+    "check_input_file",
+    "check_output_path",
+    "limit",
+    "over_limit",
+    "path_problem",
+    "read_input_bytes",
+]
+
+#: The longest file name (one path component) and path the file systems vbi runs on take
+#: (bytes): Linux's NAME_MAX and PATH_MAX.
+NAME_MAX = 255
+PATH_MAX = 4095
 
 
 @dataclass(frozen=True)
@@ -136,9 +150,56 @@ def over_limit(name: str, asked: float) -> str | None:
     return f"{over} (set {lim.env} to raise it)"
 
 
-def check_input_file(path: str | os.PathLike, what: str = "file") -> None:
+def path_problem(path: str | os.PathLike) -> str | None:
+    """Why ``path`` cannot name a file on any file system (a NUL character, a name over
+    :data:`NAME_MAX` or a path over :data:`PATH_MAX` bytes, characters that cannot be
+    encoded), or None. Checked before the file system is asked, which would raise."""
+    text = os.fspath(path)
+    if isinstance(text, bytes):
+        text = os.fsdecode(text)
+    if "\x00" in text:
+        return "a path with a NUL character"
+    try:
+        size = len(os.fsencode(text))
+        longest = max((len(os.fsencode(part)) for part in Path(text).parts), default=0)
+    except UnicodeError:
+        return "a path with characters the file system cannot encode"
+    if longest > NAME_MAX:
+        return f"a file name of {longest} bytes, over the file system's limit of {NAME_MAX}"
+    if size > PATH_MAX:
+        return f"a path of {size} bytes, over the file system's limit of {PATH_MAX}"
+    return None
+
+
+def check_output_path(path: str | os.PathLike, what: str = "output file") -> None:
+    """Refuse, before any work is done, an output ``path`` that cannot be written: a bad
+    name (:func:`path_problem`), a directory, or a folder that does not exist.
+
+    Raises
+    ------
+    InputError
+        Naming the path and what is wrong with it.
+    """
+    source = str(path)
+    problem = path_problem(path)
+    if problem is not None:
+        raise InputError(Problem(source, (), f"cannot write the {what}: {problem}"))
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(Problem(source, (), f"is a directory, expected an {what}"))
+    parent = p.parent
+    if not parent.is_dir():
+        raise InputError(
+            Problem(source, (), f"cannot write the {what}: folder '{parent}' does not exist")
+        )
+
+
+def check_input_file(
+    path: str | os.PathLike, what: str = "file", *, size_limit: bool = True
+) -> None:
     """Refuse ``path`` unless it is an existing regular file no larger than ``input_bytes``
-    (for readers that open the file themselves, such as meshio).
+    (for readers that open the file themselves, such as meshio); ``size_limit=False`` for
+    files vbi wrote itself (results), which may be of any size.
 
     Raises
     ------
@@ -146,20 +207,24 @@ def check_input_file(path: str | os.PathLike, what: str = "file") -> None:
         Missing, a directory, not a regular file, or too large.
     """
     source = str(path)
+    problem = path_problem(path)
+    if problem is not None:
+        raise InputError(Problem(source, (), f"cannot read {what}: {problem}"))
     p = Path(path)
     try:
         info = p.stat()
     except FileNotFoundError:
         raise InputError(Problem(source, (), f"{what} not found")) from None
     except (OSError, ValueError) as exc:
-        raise InputError(Problem(source, (), f"cannot read {what}: {exc}")) from None
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise InputError(Problem(source, (), f"cannot read {what}: {reason}")) from None
     if stat.S_ISDIR(info.st_mode):
         raise InputError(Problem(source, (), f"is a directory, expected a {what}"))
     if not stat.S_ISREG(info.st_mode):
         raise InputError(
             Problem(source, (), f"not a regular file (a FIFO, device or socket); expected a {what}")
         )
-    too_big = over_limit("input_bytes", info.st_size)
+    too_big = over_limit("input_bytes", info.st_size) if size_limit else None
     if too_big:
         raise InputError(Problem(source, (), f"{what} of {too_big}"))
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import re
 import sys
 import threading
 import time
@@ -29,7 +30,7 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, excerpt
 
 __all__ = [
     "InlineExecutor",
@@ -151,6 +152,10 @@ class Pool:
     description: str
 
 
+#: A host name, an IPv4 address or a bracketed IPv6 address.
+_HOST = re.compile(r"[A-Za-z0-9_]([A-Za-z0-9_.\-]*[A-Za-z0-9_])?|\[[0-9A-Fa-f:.]+\]")
+
+
 def parse_scheduler(text: str) -> tuple[str, str | None]:
     """``("local", None)``, ``("dask-local", None)`` or ``("dask", "tcp://HOST:PORT")``."""
     if text in ("local", "dask-local"):
@@ -158,13 +163,14 @@ def parse_scheduler(text: str) -> tuple[str, str | None]:
     if text.startswith("dask://"):
         address = text.removeprefix("dask://")
         host, sep, port = address.rpartition(":")
-        if sep and host and port.isdigit():
+        if sep and _HOST.fullmatch(host) and port.isdigit() and 0 < int(port) < 65536:
             return "dask", f"tcp://{address}"
     raise InputError(
         Problem(
             "--scheduler",
             (),
-            f"expected local, dask-local or dask://HOST:PORT, got {text!r}",
+            f"expected local, dask-local or dask://HOST:PORT (PORT from 1 to 65535, an IPv6 "
+            f"HOST in brackets), got {excerpt(text)}",
         )
     )
 

@@ -17,6 +17,8 @@ import h5py
 import numpy as np
 
 from vbi.errors import InputError, Problem
+from vbi.io.reader import damaged_file_errors
+from vbi.limits import check_input_file
 
 __all__ = ["PERCENTILES", "QUANTITIES", "StudyTable", "daf_statistics", "read_table"]
 
@@ -77,13 +79,12 @@ class StudyTable:
 def read_table(path: str | os.PathLike) -> StudyTable:
     """Read the run table of a study file."""
     p = Path(path)
-    if not p.is_file():
-        raise InputError(Problem(str(path), (), "file not found"))
+    check_input_file(p, "study results file", size_limit=False)
     try:
         f = h5py.File(p, "r")
     except OSError:
         raise InputError(Problem(str(path), (), "not an HDF5 file")) from None
-    with f:
+    with damaged_file_errors(path, "study results file"), f:
         if _text(f.attrs.get("kind", "")) != "study":
             raise InputError(Problem(str(path), (), "not a study results file"))
         if "runs" not in f or "parameters" not in f.attrs:

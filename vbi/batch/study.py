@@ -46,8 +46,8 @@ from vbi.config import (
     set_key,
     validate,
 )
-from vbi.errors import InputError, Problem, format_path
-from vbi.limits import over_limit
+from vbi.errors import InputError, Problem, excerpt, format_path
+from vbi.limits import over_limit, path_problem
 from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = ["FORMAT", "Study", "StudyFileSpec", "check_document", "load_study", "study_from"]
@@ -325,11 +325,16 @@ def _inline(base: Document, data: dict, cache: dict | None) -> dict:
 
 def _base_document(doc: Document, top: StudyFileSpec) -> Document:
     if isinstance(top.base, str):
+        bad_name = path_problem(top.base)
+        if bad_name is not None:
+            raise doc.error(("base",), f"not a case file name: {bad_name}")
         p = Path(top.base).expanduser()
         if not p.is_absolute():
             p = doc.base_dir / p
         if not p.is_file():
-            raise doc.error(("base",), f"no case file '{top.base}' (relative to the study file)")
+            raise doc.error(
+                ("base",), f"no case file {excerpt(top.base)} (relative to the study file)"
+            )
         base = read_yaml(p)
         if not isinstance(base.data, dict):
             raise base.error((), "expected a case: a mapping with name, bridge, vehicles, ...")

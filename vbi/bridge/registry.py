@@ -53,6 +53,65 @@ def _beam_problems(spec) -> list[tuple[tuple, str]]:
                 f"mode {max(damping.modes)} does not exist: the mesh has {ndof} DOFs",
             )
         ]
+    return _section_scale_problems(spec, mesh) or _stiffness_problems(spec, ndof)
+
+
+#: First natural frequencies (Hz) a beam's section may give: far beyond any bridge either
+#: way, inside what double precision and the time step rules handle.
+FREQUENCY_RANGE = (1e-4, 1e5)
+
+
+def _section_scale_problems(spec, mesh) -> list[tuple[tuple, str]]:
+    """Sections whose E I and mass per length overflow, or give a first frequency (of a
+    simply supported span of the longest span's length) outside :data:`FREQUENCY_RANGE`."""
+    with np.errstate(all="ignore"):
+        ei, m = np.asarray(mesh.EI, float), np.asarray(mesh.mass_per_length, float)
+        span = float(max(spec.spans))
+        f = (np.pi / span) ** 2 * np.sqrt(ei / m) / (2 * np.pi)
+        kl3 = ei / span**3  # stiffness scale, N/m
+        mass = m * span
+    low, high = FREQUENCY_RANGE
+    bad = ~(np.isfinite(f) & (f >= low) & (f <= high) & np.isfinite(kl3) & np.isfinite(mass))
+    bad |= ~((ei > 0) & (m > 0) & (kl3 > 1e-290) & (mass > 1e-290))
+    if not bad.any():
+        return []
+    i = int(np.argmax(bad))
+    return [
+        (
+            ("section",),
+            f"E I = {ei[i]:.3g} N m^2 and mass_per_length = {m[i]:.3g} kg/m give a first "
+            f"frequency of {f[i]:.3g} Hz over a {span:g} m span, outside [{low:g}, {high:g}] "
+            "Hz or beyond double precision: check the values and their units (E in Pa, "
+            "I in m^4, mass in kg/m)",
+        )
+    ]
+
+
+#: Largest beam (free DOFs) whose stiffness matrix is checked for near-mechanisms (dense).
+STIFFNESS_CHECK_DOFS = 1500
+
+
+def _stiffness_problems(spec, ndof: int) -> list[tuple[tuple, str]]:
+    """A beam whose supports hold it so weakly that its stiffness matrix is singular in double
+    precision (support springs of 1e-6 N/m): the static response does not exist."""
+    if ndof > STIFFNESS_CHECK_DOFS:
+        return []
+    try:
+        with np.errstate(all="ignore"):
+            K = _beam(spec, None).K
+            K = K.toarray() if hasattr(K, "toarray") else np.asarray(K)
+            eig = np.linalg.eigvalsh(K)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        return [(("section",), f"the beam model cannot be built from these values: {exc}")]
+    if not np.isfinite(eig).all() or eig.min() <= 1e-13 * np.abs(eig).max():
+        return [
+            (
+                ("supports",),
+                "the supports do not hold the beam (its stiffness matrix is singular: a "
+                "mechanism, or support springs too soft against E I); use stiffer springs or "
+                "pinned/fixed supports",
+            )
+        ]
     return []
 
 

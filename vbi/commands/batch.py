@@ -19,7 +19,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("study", metavar="STUDY", help="study file (YAML)")
     p.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="study results file")
-    p.add_argument("-j", "--jobs", type=int, metavar="N", help="workers (default: all cores)")
+    p.add_argument("-j", "--jobs", type=_jobs, metavar="N", help="workers (default: all cores)")
     p.add_argument(
         "--scheduler",
         default="local",
@@ -35,7 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="per run: the table row only (default), plus sensor histories, plus full "
         "crossing files in OUT.runs/",
     )
-    p.add_argument("--batch-size", type=int, metavar="B", help="runs per batch (default: auto)")
+    p.add_argument(
+        "--batch-size", type=_batch_size, metavar="B", help="runs per batch (default: auto)"
+    )
     p.add_argument(
         "--no-lockstep", action="store_true", help="march every run alone (for comparison)"
     )
@@ -47,6 +49,34 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=run)
+
+
+#: Most worker processes ``-j`` may ask for (each is a Python process with its own memory).
+MAX_JOBS = 1024
+
+
+def _jobs(text: str) -> int:
+    """``-j``: a whole number of workers in [1, MAX_JOBS] (argparse reports the error)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text[:40]!r}") from None
+    if not 1 <= n <= MAX_JOBS:
+        raise argparse.ArgumentTypeError(f"must be from 1 to {MAX_JOBS} workers, got {text[:40]}")
+    return n
+
+
+def _batch_size(text: str) -> int:
+    """``--batch-size``: a whole number of runs >= 1 (omit it for the automatic size)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text[:40]!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(
+            f"must be at least 1 run per batch (omit it for the automatic size), got {n}"
+        )
+    return n
 
 
 class _Bar:
@@ -107,8 +137,10 @@ def _print_failures(failures: list[tuple[int, str]]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import daf_statistics, load_study, read_table, run_study
+    from vbi.limits import check_output_path
 
     study = load_study(args.study)
+    check_output_path(args.output, "study results file")
     bar = _Bar(args.progress)
     try:
         report = run_study(

@@ -166,24 +166,29 @@ def run(args: argparse.Namespace) -> int:
     from vbi.simulate import simulate
 
     case = load_case(args.case, args.overrides)
-    if args.coupling:
+    if args.coupling is not None:
         from vbi.coupling import METHODS
-        from vbi.errors import InputError, Problem
+        from vbi.errors import InputError, Problem, excerpt
 
         if args.coupling not in METHODS:
             raise InputError(
                 Problem(
                     "--coupling",
                     (),
-                    f"unknown coupling {args.coupling!r}; expected one of: {', '.join(METHODS)}",
+                    f"unknown coupling {excerpt(args.coupling)}; expected one of: "
+                    + ", ".join(METHODS),
                 )
             )
+    out = output_path(args, case)
+    if out is not None:  # before the march: a bad name or folder costs nothing
+        from vbi.limits import check_output_path
+
+        check_output_path(out, "results file")
     update, close = progress_bar(args.progress)
     try:
         results = simulate(case, coupling=args.coupling, progress=update)
     finally:
         close()
-    out = output_path(args, case)
     if out is not None:
         from vbi.io.hdf5 import write_results
 

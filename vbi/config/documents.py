@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import datetime
 import io
 import os
 from collections.abc import Mapping
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ruamel.yaml import YAML
-from ruamel.yaml.comments import CommentedMap, CommentedSeq
+from ruamel.yaml.comments import CommentedMap, CommentedSeq, TaggedScalar
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent
+from ruamel.yaml.reader import ReaderError
 
 from vbi.errors import InputError, Problem
 from vbi.limits import LIMITS, limit, over_limit, read_input_text
@@ -86,21 +89,66 @@ class Document:
         return InputError(self.problem(path, message))
 
 
-def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int], budget: list[int]) -> Any:
+#: Tags a collection may carry: YAML's own (ruamel marks an untagged collection by None).
+_PLAIN_TAGS = {
+    None,
+    "tag:yaml.org,2002:map",
+    "tag:yaml.org,2002:seq",
+    "tag:yaml.org,2002:omap",
+}
+
+
+class _Refused(Exception):
+    """A value that input files may not hold, at ``path`` (raised by :func:`_plain`)."""
+
+    def __init__(self, path: KeyPath, message: str):
+        super().__init__(message)
+        self.path, self.message = path, message
+
+
+def _tag(node: Any) -> str | None:
+    tag = getattr(node, "tag", None)
+    return getattr(tag, "value", tag) if tag is not None else None
+
+
+def _plain(
+    node: Any,
+    path: KeyPath,
+    lines: dict[KeyPath, int],
+    budget: list[int],
+    inside: frozenset = frozenset(),
+) -> Any:
     """Convert ruamel's round-trip nodes to plain Python, recording lines; ``budget[0]`` is
-    how many more values may be made (aliases expand here), an ``OverflowError`` below 0."""
+    how many more values may be made (aliases expand here), an ``OverflowError`` below 0.
+
+    Only what a YAML 1.2 input may mean is kept: mappings, lists, strings, numbers, booleans
+    and null; a date becomes its ISO text. An unknown tag (``!foo``), a set, binary data, a
+    string with a NUL character or a collection that contains itself (``&a [*a]``) raise
+    :class:`_Refused`.
+    """
     budget[0] -= 1
     if budget[0] < 0:
         raise OverflowError
+    if isinstance(node, CommentedMap | CommentedSeq):
+        if _tag(node) not in _PLAIN_TAGS:
+            raise _Refused(path, f"unknown YAML tag {_tag(node)!r:.60}; vbi files use no tags")
+        if id(node) in inside:
+            raise _Refused(path, "a YAML alias that contains itself")
+        inside = inside | {id(node)}
     if isinstance(node, CommentedMap):
         out = {}
         for key, value in node.items():
-            key = str(key) if not isinstance(key, str) else key
+            if isinstance(key, tuple | Mapping):  # ruamel's CommentedKeySeq, CommentedKeyMap
+                raise _Refused(path, "a mapping or a list as a key")
+            key = _plain(key, path, {}, budget) if not isinstance(key, str) else key
+            key = str(key)
+            if "\x00" in key:
+                raise _Refused(path, "a key with a NUL character")
             try:
                 lines[(*path, key)] = node.lc.key(key)[0] + 1
             except (KeyError, TypeError, AttributeError):
                 pass
-            out[str(key)] = _plain(value, (*path, key), lines, budget)
+            out[key] = _plain(value, (*path, key), lines, budget, inside)
         return out
     if isinstance(node, CommentedSeq):
         out_list = []
@@ -109,7 +157,7 @@ def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int], budget: list[int
                 lines[(*path, i)] = node.lc.item(i)[0] + 1
             except (KeyError, TypeError, AttributeError, IndexError):
                 pass
-            out_list.append(_plain(value, (*path, i), lines, budget))
+            out_list.append(_plain(value, (*path, i), lines, budget, inside))
         return out_list
     if isinstance(node, bool) or node is None:
         return node
@@ -117,9 +165,20 @@ def _plain(node: Any, path: KeyPath, lines: dict[KeyPath, int], budget: list[int
         return int(node)
     if isinstance(node, float):
         return float(node)
+    if isinstance(node, TaggedScalar):
+        if _tag(node) == "tag:yaml.org,2002:str":
+            node = str(node.value)
+        else:
+            raise _Refused(path, f"unknown YAML tag {_tag(node)!r:.60}; vbi files use no tags")
     if isinstance(node, str):
+        if "\x00" in node:
+            raise _Refused(path, "a string with a NUL character")
         return str(node)
-    return node
+    if isinstance(node, datetime.date):  # a datetime too: YAML's timestamps, read as text
+        return node.isoformat()
+    what = {AbstractSet: "a set", bytes: "binary data", tuple: "a mapping or a list as a key"}
+    kind = next((w for t, w in what.items() if isinstance(node, t)), type(node).__name__)
+    raise _Refused(path, f"{kind} is not a value vbi reads (YAML 1.2 scalars, lists, mappings)")
 
 
 def _lim_value(lim) -> int:
@@ -168,8 +227,18 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
         line = mark.line + 1 if mark is not None else None
         what = exc.problem or exc.context or "invalid YAML"
         raise InputError(Problem(source, (), f"YAML syntax error: {what}", line)) from None
+    except ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1 if isinstance(exc.position, int) else None
+        char = chr(exc.character) if isinstance(exc.character, int) else exc.character
+        what = f"unacceptable character {char!r} ({exc.reason})"
+        raise InputError(Problem(source, (), f"YAML syntax error: {what}", line)) from None
     except YAMLError as exc:
-        raise InputError(Problem(source, (), f"YAML syntax error: {exc}")) from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "invalid YAML"
+        raise InputError(Problem(source, (), f"YAML syntax error: {first}")) from None
+    except (ValueError, TypeError, AttributeError, KeyError, IndexError) as exc:
+        # a constructor that cannot make the value a tag asks for (``!!int x``)
+        what = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(Problem(source, (), f"YAML value cannot be read: {what}")) from None
     except RecursionError:
         lim = LIMITS["yaml_depth"]
         raise InputError(
@@ -183,6 +252,17 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
     lines: dict[KeyPath, int] = {}
     try:
         data = _plain(node, (), lines, [limit("yaml_nodes")])
+    except _Refused as exc:
+        line = None
+        probe = exc.path
+        while line is None:
+            line = lines.get(probe)
+            if not probe:
+                break
+            probe = probe[:-1]
+        raise InputError(Problem(source, exc.path, exc.message, line)) from None
+    except RecursionError:
+        raise InputError(Problem(source, (), "YAML nested too deeply to read")) from None
     except OverflowError:
         lim = LIMITS["yaml_nodes"]
         raise InputError(

@@ -7,7 +7,8 @@ import os
 from pathlib import Path
 
 from vbi.config.documents import Document, KeyPath, read_yaml
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, excerpt
+from vbi.limits import path_problem
 
 __all__ = ["library_dir", "library_names", "load_document", "resolve_reference"]
 
@@ -60,8 +61,11 @@ def resolve_reference(ref: str, kind: str, base_dir: Path | None = None) -> Path
         if base_dir is not None:
             candidates.append(base_dir / f"{ref}.yaml")
     for c in candidates:
-        if c.is_file():
-            return c
+        try:
+            if c.is_file():
+                return c
+        except (OSError, ValueError):  # a name the file system refuses: not a match
+            continue
     return None
 
 
@@ -74,6 +78,12 @@ def load_document(
     be resolved.
     """
     base = referrer.base_dir if referrer is not None else None
+    problem = path_problem(ref) if isinstance(ref, str) else None
+    if problem is not None:
+        message = f"not a {kind} name nor a file name: {problem} ({excerpt(ref)})"
+        if referrer is not None:
+            raise referrer.error(at, message)
+        raise InputError(Problem("<reference>", (), message))
     found = resolve_reference(ref, kind, base)
     if found is None and _looks_like_path(ref):
         where = (base / ref) if base is not None and not Path(ref).is_absolute() else Path(ref)
@@ -89,8 +99,24 @@ def load_document(
             hint = f"; did you mean '{close[0]}'?"
         elif names:
             hint = f"; library {kind}s: {', '.join(names)}"
-        message = f"no {kind} named '{ref}' (not a library name nor an existing file){hint}"
+        message = f"no {kind} named {excerpt(ref)} (not a library name nor an existing file){hint}"
         if referrer is not None:
             raise referrer.error(at, message)
         raise InputError(Problem(ref, (), message))
-    return read_yaml(found)
+    doc = read_yaml(found)
+    _check_kind(doc, kind, referrer, at)
+    return doc
+
+
+def _check_kind(doc: Document, kind: str, referrer: Document | None, at: KeyPath) -> None:
+    """Refuse a file of another recognised kind where a ``kind`` is expected (a bridge
+    file named as a vehicle model)."""
+    from vbi.config.kinds import detect_kind
+
+    found = detect_kind(doc.data)
+    if found is None or found == kind or kind not in ("bridge", "vehicle"):
+        return
+    message = f"{doc.source} is a {found} file, expected a {kind}"
+    if referrer is not None:
+        raise referrer.error(at, message)
+    raise doc.error((), message)

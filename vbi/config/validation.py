@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 from pydantic import BaseModel, ValidationError
 
 from vbi.config.documents import Document, KeyPath
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, excerpt
 
 __all__ = ["problems_from", "validate"]
 
@@ -103,13 +103,11 @@ def _allowed_keys(model: type[BaseModel], path: KeyPath) -> list[str]:
 
 
 def _describe(value: Any) -> str:
-    if isinstance(value, str):
-        return repr(value)
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, list | tuple):
         return "a list"
-    return repr(value)
+    return excerpt(value)
 
 
 def _message(err: Mapping[str, Any], model: type[BaseModel], path: KeyPath) -> str:
@@ -123,7 +121,7 @@ def _message(err: Mapping[str, Any], model: type[BaseModel], path: KeyPath) -> s
     if kind == "extra_forbidden":
         allowed = _allowed_keys(model, path[:-1])
         key = path[-1] if path else "?"
-        text = f"unknown key '{key}'"
+        text = f"unknown key {excerpt(str(key))}"
         close = difflib.get_close_matches(str(key), allowed, n=1)
         if close:
             return text + f"; did you mean '{close[0]}'?"

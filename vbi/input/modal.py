@@ -32,7 +32,7 @@ from typing import Any, Literal
 from pydantic import field_validator, model_validator
 
 from vbi.errors import InputError
-from vbi.limits import check_input_file
+from vbi.limits import check_input_file, path_problem
 from vbi.spec import Finite, Positive, PositiveInt, Spec, bad
 
 __all__ = ["Axis", "ModalDamping", "ModalSpec", "modal_spec_from"]
@@ -202,6 +202,9 @@ def modal_spec_from(doc, bridge_reference) -> ModalSpec:
     if isinstance(file, str):
         path = Path(file).expanduser()
         path = path if path.is_absolute() else doc.base_dir / path
+        bad_name = path_problem(path)
+        if bad_name is not None:
+            raise doc.error(("file",), f"not a file name: {bad_name}")
         if not path.exists():
             raise doc.error(("file",), f"mode file not found: {path}")
         try:

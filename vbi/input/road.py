@@ -51,7 +51,7 @@ from vbi.input.road_components import (
     EnvelopeSpec,
     FileSpec,
 )
-from vbi.limits import check_input_file
+from vbi.limits import check_input_file, path_problem
 from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
@@ -326,6 +326,10 @@ def check_files(spec: RoadSpec, doc: Document) -> None:
         if not isinstance(component, FileSpec):
             continue
         file = resolve_path(component.path, doc.base_dir)
+        bad_name = path_problem(file)
+        if bad_name is not None:
+            problems.append(doc.problem((*path, "path"), f"not a file name: {bad_name}"))
+            continue
         if not file.exists():
             problems.append(doc.problem((*path, "path"), f"no such file: {file}"))
             continue

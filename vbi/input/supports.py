@@ -76,7 +76,7 @@ Restraint = Literal["pinned", "fixed", "free"]
 
 
 def _restraint(value: Any) -> Any:
-    if value not in RESTRAINTS:
+    if not isinstance(value, str) or value not in RESTRAINTS:
         raise bad(
             "must be pinned, fixed, free or a mapping {vertical: N/m, rotational: N m/rad}, "
             "got {value}",

@@ -13,6 +13,7 @@ import difflib
 from collections.abc import Mapping
 
 from vbi.config import Document, load_document, validate
+from vbi.errors import excerpt
 from vbi.input.vehicle import KIND_MODELS
 
 __all__ = ["load_vehicle", "vehicle_spec_from"]
@@ -25,10 +26,10 @@ def _kind_model(doc: Document):
     kind = doc.data.get("kind")
     if kind is None:
         raise doc.error(("kind",), f"required key is missing; one of: {kinds}")
-    if kind not in KIND_MODELS:
+    if not isinstance(kind, str) or kind not in KIND_MODELS:
         close = difflib.get_close_matches(str(kind), list(KIND_MODELS), n=1)
         hint = f"; did you mean '{close[0]}'?" if close else f"; expected one of: {kinds}"
-        raise doc.error(("kind",), f"unknown vehicle kind {kind!r}{hint}")
+        raise doc.error(("kind",), f"unknown vehicle kind {excerpt(kind)}{hint}")
     return KIND_MODELS[kind]
 
 

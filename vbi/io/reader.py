@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +14,7 @@ import numpy as np
 from vbi.errors import InputError, Problem
 from vbi.io.h5util import from_json, read_strings
 from vbi.io.layout import FORMAT_VERSION, KIND, SENSOR_QUANTITIES
+from vbi.limits import check_input_file
 from vbi.results import Envelope, EnvelopeQuantity, LiftOff, Results, SensorResult, WheelInfo
 
 __all__ = ["file_kind", "load_embedded_case", "load_results"]
@@ -19,12 +22,26 @@ __all__ = ["file_kind", "load_embedded_case", "load_results"]
 
 def _open(path: str | os.PathLike) -> h5py.File:
     p = Path(path)
-    if not p.is_file():
-        raise InputError(Problem(str(path), (), "file not found"))
+    check_input_file(p, "results file", size_limit=False)
     try:
         return h5py.File(p, "r")
     except OSError:
         raise InputError(Problem(str(path), (), "not an HDF5 file")) from None
+
+
+@contextlib.contextmanager
+def damaged_file_errors(path: str | os.PathLike, what: str = "results file") -> Iterator[None]:
+    """Turn what h5py and the decoders raise on a truncated or corrupted file (a failed
+    checksum, a missing object, bytes that do not decode) into one :class:`InputError`."""
+    try:
+        yield
+    except InputError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
+        reason = " ".join(str(exc).split())[:120] or type(exc).__name__
+        raise InputError(
+            Problem(str(path), (), f"damaged or incomplete {what}: {reason}")
+        ) from None
 
 
 def _text(value: Any) -> str:
@@ -33,7 +50,7 @@ def _text(value: Any) -> str:
 
 def file_kind(path: str | os.PathLike) -> str:
     """The root ``kind`` attribute of a vbi HDF5 file (``"crossing"``, ``"study"``)."""
-    with _open(path) as f:
+    with damaged_file_errors(path, "vbi file"), _open(path) as f:
         kind = f.attrs.get("kind")
         if kind is None:
             raise InputError(Problem(str(path), (), "not a vbi file (no 'kind' attribute)"))
@@ -57,7 +74,7 @@ def load_results(path: str | os.PathLike) -> Results:
     InputError
         If the file is missing, not HDF5, not a crossing, of a newer format, or incomplete.
     """
-    with _open(path) as f:
+    with damaged_file_errors(path), _open(path) as f:
         kind = _text(f.attrs.get("kind", ""))
         if kind != KIND:
             what = f"a {kind!r} file" if kind else "not a vbi results file"
@@ -209,7 +226,7 @@ def load_embedded_case(path: str | os.PathLike):
     from vbi.case import case_from_document
     from vbi.config import parse_yaml
 
-    with _open(path) as f:
+    with damaged_file_errors(path), _open(path) as f:
         if "case" not in f:
             raise InputError(Problem(str(path), (), "no embedded case (/case)"))
         text = read_strings(f["case"])
