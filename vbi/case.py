@@ -51,7 +51,11 @@ from vbi.input import (
     road_spec_from,
     vehicle_spec_from,
 )
-from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec
+from vbi.spec import Between, Finite, NonNegative, Positive, PositiveInt, Spec
+
+#: Largest gravitational acceleration a case may give (m/s²): 100 g, beyond any planet's
+#: surface and far from where a static load overflows.
+MAX_GRAVITY = 981.0
 
 __all__ = [
     "Case",
@@ -109,7 +113,7 @@ class SensorSpec(Spec):
 class OutputSpec(Spec):
     """What is recorded and where it is written."""
 
-    sensors: tuple[SensorSpec, ...] | None = None
+    sensors: Annotated[tuple[SensorSpec, ...], Field(min_length=1)] | None = None
     file: str | None = None
     every: PositiveInt = 1
     float32: bool = False
@@ -133,7 +137,7 @@ class CaseFileSpec(Spec):
     bridge: str | dict[str, Any]
     vehicles: Annotated[tuple[VehicleEntrySpec, ...], Field(min_length=1)]
     road: dict[str, Any] | None = None
-    gravity: Positive("m/s^2") = 9.81
+    gravity: Between(0.0, MAX_GRAVITY, "m/s^2") = 9.81
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
 

@@ -20,6 +20,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 from pydantic_core import PydanticCustomError
 
 __all__ = [
+    "Between",
     "Finite",
     "Fraction",
     "NonNegative",
@@ -73,6 +74,11 @@ def NonNegative(unit: str = ""):
 def Finite(unit: str = ""):
     """Any finite float in ``unit``."""
     return _number(unit, lambda v: True, "finite")
+
+
+def Between(low: float, high: float, unit: str = ""):
+    """A finite float in (low, high] in ``unit``: a quantity with a physical range."""
+    return _number(unit, lambda v: low < v <= high, f"in ({low:g}, {high:g}]")
 
 
 def Fraction(low: float = 0.0, high: float = 1.0, *, open_high: bool = False):

@@ -79,7 +79,7 @@ class StudyTable:
 def read_table(path: str | os.PathLike) -> StudyTable:
     """Read the run table of a study file."""
     p = Path(path)
-    check_input_file(p, "study results file", size_limit=False)
+    check_input_file(p, "file", size_limit=False)
     try:
         f = h5py.File(p, "r")
     except OSError:

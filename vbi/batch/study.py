@@ -102,6 +102,34 @@ class _Bounded(Spec):
         return self
 
 
+#: Least probability a truncated distribution must keep in [low, high]: below it, drawing by
+#: rejection (10 000 tries a value) could fail in a batch.
+MIN_MASS = 1e-3
+
+
+def _normal_cdf(z: float) -> float:
+    return 0.5 * math.erfc(-z / math.sqrt(2.0))
+
+
+def _mass(cdf, low: float | None, high: float | None) -> float:
+    """Probability in [low, high] of a distribution of cumulative ``cdf``."""
+    return (1.0 if high is None else cdf(high)) - (0.0 if low is None else cdf(low))
+
+
+def _check_mass(dist, cdf) -> None:
+    if dist.low is None and dist.high is None:
+        return
+    mass = _mass(cdf, dist.low, dist.high)
+    if not mass >= MIN_MASS:
+        low = "-inf" if dist.low is None else f"{dist.low:g}"
+        high = "inf" if dist.high is None else f"{dist.high:g}"
+        raise bad(
+            f"only {mass:.3g} of the distribution's probability lies in [low, high] = "
+            f"[{low}, {high}] (at least {MIN_MASS:g} is needed to draw from it): move the "
+            "bounds toward the mean or widen them"
+        )
+
+
 class Uniform(Spec):
     """Uniform on [low, high)."""
 
@@ -113,6 +141,12 @@ class Uniform(Spec):
     def _order(self):
         if self.high <= self.low:
             raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
+        if not math.isfinite(self.high - self.low):
+            raise bad(
+                "'high' - 'low' is beyond double precision ({low:g} to {high:g})",
+                high=self.high,
+                low=self.low,
+            )
         return self
 
     def draw(self, rng: np.random.Generator) -> float:
@@ -126,6 +160,15 @@ class Normal(_Bounded):
     mean: Finite()
     std: Positive()
 
+    @model_validator(mode="after")
+    def _drawable(self):
+        if not (
+            math.isfinite(self.mean + 8 * self.std) and math.isfinite(self.mean - 8 * self.std)
+        ):
+            raise bad("mean ± 8 std is beyond double precision: draws would overflow")
+        _check_mass(self, lambda x: _normal_cdf((x - self.mean) / self.std))
+        return self
+
     def draw(self, rng: np.random.Generator) -> float:
         return _truncated(lambda: float(rng.normal(self.mean, self.std)), self.low, self.high)
 
@@ -138,9 +181,32 @@ class LogNormal(_Bounded):
     mean: Positive()
     std: Positive()
 
-    def draw(self, rng: np.random.Generator) -> float:
+    def _log_parameters(self) -> tuple[float, float]:
+        """(mu, sigma²) of the variable's logarithm."""
         sigma2 = math.log1p((self.std / self.mean) ** 2)
-        mu = math.log(self.mean) - 0.5 * sigma2
+        return math.log(self.mean) - 0.5 * sigma2, sigma2
+
+    @model_validator(mode="after")
+    def _drawable(self):
+        try:
+            mu, sigma2 = self._log_parameters()
+            top = mu + 8 * math.sqrt(sigma2)
+        except (OverflowError, ValueError):
+            top = math.inf
+        if not top < math.log(np.finfo(float).max):
+            raise bad(
+                f"std / mean = {self.std / self.mean:.3g}: draws would overflow double precision"
+            )
+        sigma = math.sqrt(sigma2)
+
+        def cdf(x: float) -> float:
+            return 0.0 if x <= 0 else _normal_cdf((math.log(x) - mu) / sigma)
+
+        _check_mass(self, cdf)
+        return self
+
+    def draw(self, rng: np.random.Generator) -> float:
+        mu, sigma2 = self._log_parameters()
         return _truncated(lambda: float(rng.lognormal(mu, math.sqrt(sigma2))), self.low, self.high)
 
 
@@ -163,7 +229,12 @@ class Choice(Spec):
     def draw(self, rng: np.random.Generator) -> Any:
         p = None
         if self.weights is not None:
-            p = np.asarray(self.weights, float) / sum(self.weights)
+            w = np.asarray(self.weights, float)
+            total = sum(self.weights)
+            if not math.isfinite(total):  # weights near the float limit: scale them first
+                w = w / w.max()
+                total = float(w.sum())
+            p = w / total
         return self.values[int(rng.choice(len(self.values), p=p))]
 
 
@@ -412,6 +483,24 @@ def _representative(dist: Any) -> Any:
     return [dist.mean]
 
 
+#: Draws :func:`_check_draws` makes of every distribution, with a fixed generator.
+TRIAL_DRAWS = 200
+
+
+def _check_draws(doc: Document, at: KeyPath, dist: Any) -> None:
+    """Draw from ``dist`` as a batch will (:data:`TRIAL_DRAWS` times): a sampler that fails or
+    gives a non-finite number is an error of the study, not of its runs."""
+    rng = np.random.default_rng(0)
+    try:
+        with np.errstate(all="ignore"):
+            values = [dist.draw(rng) for _ in range(TRIAL_DRAWS)]
+    except (ValueError, ArithmeticError) as exc:
+        raise doc.error(at, f"cannot draw from this distribution: {exc}") from None
+    numbers = [v for v in values if isinstance(v, float)]
+    if not all(math.isfinite(v) for v in numbers):
+        raise doc.error(at, "the distribution draws non-finite numbers (beyond double precision)")
+
+
 def _check_run_count(doc: Document, top: StudyFileSpec) -> None:
     """Refuse a study of more runs than ``study_runs`` (:mod:`vbi.limits`), from the counts
     alone, before any value, case or results row is made."""
@@ -461,6 +550,7 @@ def study_from(doc: Document) -> Study:
             at = ("random", "keys", key)
             try:
                 path = _key_path(doc, at, key)
+                _check_draws(doc, at, dist)
                 for value in _representative(dist):
                     _check_value(doc, base, at, path, value, cache)
             except InputError as exc:

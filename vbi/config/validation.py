@@ -153,6 +153,13 @@ def _message(err: Mapping[str, Any], model: type[BaseModel], path: KeyPath) -> s
         return f"required key {ctx.get('discriminator', '?')} is missing"
     if kind == "literal_error":
         return f"must be {ctx.get('expected', '?')}, got {_describe(value)}"
+    noun = "character" if isinstance(value, str) else "item"
+    if kind == "too_short" and "min_length" in ctx:
+        n = ctx["min_length"]
+        return f"expected at least {n} {noun}{'s' if n != 1 else ''}, got {len(value or ())}"
+    if kind == "too_long" and "max_length" in ctx:
+        n = ctx["max_length"]
+        return f"expected at most {n} {noun}{'s' if n != 1 else ''}, got {len(value or ())}"
     if kind in ("too_short", "too_long"):
         return err["msg"][0].lower() + err["msg"][1:]
     if kind == "value_error":

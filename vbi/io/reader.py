@@ -22,7 +22,7 @@ __all__ = ["file_kind", "load_embedded_case", "load_results"]
 
 def _open(path: str | os.PathLike) -> h5py.File:
     p = Path(path)
-    check_input_file(p, "results file", size_limit=False)
+    check_input_file(p, "file", size_limit=False)
     try:
         return h5py.File(p, "r")
     except OSError:
