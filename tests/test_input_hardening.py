@@ -122,6 +122,31 @@ def test_free_vibration_and_start_of_1e308(cases, capsys):
     assert "vehicles[0].start:" in run_set(capsys, "vehicles[0].start=1e308")
 
 
+def test_csv_x_up_to_1e300(cases, capsys):
+    lines = (cases / "roads" / "measured-two-track.csv").read_text().splitlines(keepends=True)
+    rows = [i for i, ln in enumerate(lines) if ln[:1].isdigit()]
+    cells = lines[rows[-1]].split(",")
+    lines[rows[-1]] = ",".join(["1e300", *cells[1:]])
+    (cases / "roads" / "far.csv").write_text("".join(lines))
+    (cases / "roads" / "far.yaml").write_text("profile: file\npath: far.csv\n")
+    err = one_error(capsys, "validate", "roads/far.yaml")
+    assert f"far.csv: 1e+300 m in column 'x': x beyond ±1e+07 m (line {rows[-1] + 1})" in err
+    assert one_error(capsys, "profile", "roads/far.yaml") == err
+
+
+def test_iso_band_refused_by_validate(cases, capsys):
+    """A band whose lowest frequency needs 5e8 samples, whatever the range: ``vbi validate``
+    refuses the profile file as ``vbi profile`` and a run do."""
+    (cases / "band.yaml").write_text("profile: iso8608\nclass: C\nband: [1.0e-6, 10]\n")
+    err = one_error(capsys, "validate", "band.yaml")
+    assert err.startswith("error: band.yaml: dx: ") and "5e+08 samples, over the limit" in err
+    short = "".join((cases / "roads" / "measured-two-track.csv").read_text().splitlines(True)[:40])
+    (cases / "roads" / "short.csv").write_text(short)
+    (cases / "roads" / "short.yaml").write_text("profile: file\npath: short.csv\n")
+    code, _ = cli(capsys, "validate", "roads/short.yaml")
+    assert code == 0  # shorter than the nominal 100 m, but valid for a short bridge
+
+
 # ----------------------------------------------------------------- YAML values
 
 

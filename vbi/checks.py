@@ -33,6 +33,7 @@ __all__ = [
     "check_bridge",
     "check_bridge_document",
     "check_case_document",
+    "check_profile_document",
     "check_vehicle",
     "check_vehicle_document",
     "checked_bridge_spec",
@@ -136,6 +137,35 @@ def load_vehicle(ref: str, referrer: Document | None = None, at: tuple = ()) -> 
 def check_vehicle_document(doc: Document) -> VehicleSpec:
     """``vbi validate`` for vehicle files."""
     return checked_vehicle_spec(doc)
+
+
+# --------------------------------------------------------------------------- road profiles
+
+#: The range over which ``vbi validate`` builds a profile definition (m): the range that
+#: ``vbi profile`` shows it over without ``--length``.
+PROFILE_RANGE = (0.0, 100.0)
+
+
+def check_profile_document(doc: Document):
+    """``vbi validate`` for profile definitions: the spec and its files, then the road built
+    over :data:`PROFILE_RANGE`, so that what a generator refuses whatever the range (an ISO
+    8608 band that needs more samples than ``road_samples``) is found before ``vbi profile``
+    or a run. A measured file that does not cover the nominal range is not an error here."""
+    from vbi.input.road import check_document
+    from vbi.road import RoadExtent, build_road, track_count
+
+    spec = check_document(doc)
+    lo, hi = PROFILE_RANGE
+    extent = RoadExtent(lo, hi, lo, hi, track_count(spec, doc.base_dir))
+    try:
+        build_road(spec, extent, base_dir=doc.base_dir)
+    except InputError as exc:
+        # a generator's own refusal (its source is "<kind> profile") is the file's problem;
+        # a measured profile too short for the nominal range is not (a case sets the range)
+        own = [p for p in exc.problems if p.source.endswith(" profile")]
+        if own:
+            raise InputError(doc.problem(p.path, p.message) for p in own) from None
+    return spec
 
 
 # --------------------------------------------------------------------------- cases

@@ -182,10 +182,11 @@ def _rows(source, rows, split, names, scales):
             continue
         for k, cell in enumerate(cells):
             message = _bad_value(cell, names[k])
+            if not message:
+                values[i, k] = float(cell) * scales[k]
+                message = _beyond(values[i, k], names[k], k == 0)
             if message:
                 problems.append(Problem(source, (), message, line))
-            else:
-                values[i, k] = float(cell) * scales[k]
         if len(problems) >= _MAX_PROBLEMS:
             break
     if problems:
@@ -195,6 +196,20 @@ def _rows(source, rows, split, names, scales):
             Problem(source, (), f"too short: {len(rows)} data rows, at least {MIN_ROWS} needed")
         )
     return values[:, 0], values[:, 1:]
+
+
+#: Largest |x| (m) and |elevation| (m) a profile file may hold: 10 000 km of road, 10 km of
+#: height (absolute elevations included); beyond them slopes and splines lose every digit.
+MAX_X = 1e7
+MAX_ELEVATION = 1e4
+
+
+def _beyond(value: float, name: str, is_x: bool) -> str | None:
+    limit = MAX_X if is_x else MAX_ELEVATION
+    if abs(value) <= limit:
+        return None
+    what = "x" if is_x else "elevation"
+    return f"{value:g} m in column {name!r}: {what} beyond ±{limit:g} m"
 
 
 def _bad_value(cell: str, name: str) -> str | None:

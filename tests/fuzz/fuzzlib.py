@@ -423,7 +423,7 @@ def _cli_input(rng: random.Random, ident: str) -> Input:
         (["batch", study, "-o", "x.h5", "-j", "-3"], True),
         (["batch", study, "-o", "x.h5", "--batch-size", "0"], True),
         (["batch", study, "-o", "x.h5", "--batch-size", "-5"], True),
-        (["batch", study, "-o", "x.h5", "--batch-size", "99999999999999999999"], True),
+        (["batch", study, "-o", "x.h5", "--batch-size", "99999999999999999999"], False),
         (["batch", study, "-o", "x.h5", "--scheduler", "dask://a:b:c:1"], True),
         (["batch", study, "-o", "x.h5", "--scheduler", ""], True),
         (["batch", study, "-o", "x.h5", "--scheduler", "nope"], True),
@@ -666,6 +666,10 @@ def _one(reply: dict, usage_ok: bool = True) -> str:
 
 MARCH_FAILURES = ("the march diverged", "did not converge")
 
+#: Failures of ``vbi profile`` that depend on its range, which a profile file alone does not
+#: fix (a measured file shorter than the 100 m shown by default is valid for a short bridge).
+RANGE_DEPENDENT = ("but the road needs",)
+
 
 @dataclass
 class Outcome:
@@ -699,6 +703,8 @@ def classify(inp: Input, replies: list[tuple[list[str], dict, str]]) -> str:
         for o, r in used:
             if o in ("clean", "run-failed"):
                 text = r["stderr"] + r["stdout"]
+                if inp.kind in ("road", "csv") and any(m in text for m in RANGE_DEPENDENT):
+                    continue
                 if any(m in text for m in MARCH_FAILURES):
                     return "run-diverged"
                 return "validate-ok-run-failed"

@@ -85,6 +85,6 @@ register_kind(
     Kind(
         "profile",
         lambda d: bool({"profile", "components", "left", "right"} & set(d)),
-        "vbi.input.road:check_document",
+        "vbi.checks:check_profile_document",
     )
 )
