@@ -111,6 +111,20 @@ def test_numbers_beyond_the_models(cases, capsys, key, value, expected):
     assert expected in run_set(capsys, f"{key}={value}")
 
 
+QUARTER_CAR = (
+    "vehicles[0].model={{name: x, kind: quarter-car, dimensions: 2, tractor: {{mass: {m}, "
+    "axles: [{{x: 0, unsprung_mass: 700, suspension: {{k: {k}, c: 1e4}}, "
+    "tyre: {{k: 1.75e6, c: 3e3}}}}]}}}}"
+)
+
+
+@pytest.mark.parametrize(("m", "k"), [(4500, 1.7976931348623157e308), (1e-300, 4e5)])
+def test_vehicle_values_beyond_double_precision(cases, capsys, m, k):
+    """(Found by the fuzzer: ``LinAlgError: Eigenvalues did not converge`` at validate.)"""
+    err = run_set(capsys, QUARTER_CAR.format(m=m, k=k))
+    assert "vehicles[0].model: vehicle 'x': its masses, stiffnesses or dampings give" in err
+
+
 def test_bridge_section_checked_by_validate(cases, capsys):
     bridge = (ROOT / "bridges" / "ss-25m.yaml").read_text().replace("E: 3.5e10", "E: 1e-300")
     (cases / "b.yaml").write_text(bridge)

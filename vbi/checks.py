@@ -86,9 +86,23 @@ def vehicle_problems(spec: VehicleSpec, doc: Document) -> list[Problem]:
     """A vehicle (or its towed trailer) that is a mechanism on a rigid road."""
     from vbi.vehicle import build_vehicles
 
-    for vehicle in build_vehicles(spec):
+    with np.errstate(all="ignore"):
+        vehicles = build_vehicles(spec)
+    for vehicle in vehicles:
         if vehicle.n_dofs == 0:
             continue
+        matrices = (vehicle.K, vehicle.M, vehicle.C)
+        scale = max(float(np.abs(m).max()) for m in matrices)
+        tiny = min(float(np.abs(np.diag(vehicle.M)).min()), float(np.abs(vehicle.K).max()))
+        if not (np.isfinite(scale) and scale < 1e150 and tiny > 1e-150):
+            return [
+                doc.problem(
+                    (),
+                    f"vehicle '{vehicle.name}': its masses, stiffnesses or dampings give "
+                    f"matrices beyond double precision (entries up to {scale:.3g}, down to "
+                    f"{tiny:.3g}): check the values and their units (kg, N/m, N s/m, kg m^2)",
+                )
+            ]
         free = ~np.isin(np.arange(vehicle.n_dofs), vehicle.wheel_dof[vehicle.rigid_contact])
         K = vehicle.K[np.ix_(free, free)]
         if free.any() and np.linalg.eigvalsh(K).min() <= 1e-9 * np.abs(K).max():
