@@ -60,6 +60,7 @@ from vbi.batch.worker import Outcome
 from vbi.errors import InputError, Problem
 from vbi.io.atomic import atomic_path, fsync_path
 from vbi.io.h5util import dataset, stamp, string_dataset, to_json
+from vbi.io.reader import damaged_file_errors
 
 __all__ = [
     "FORMAT",
@@ -246,7 +247,8 @@ class StudyStore:
             if same and journal.closed == rows == len(journal.indices):
                 return cls._reopen(path, Journal(jpath), rows)
             if not same:  # no journal (an older vbi), or another file's: journal the rows
-                return cls._journal_rows(path, attrs)
+                with damaged_file_errors(path, "study results file"):
+                    return cls._journal_rows(path, attrs)
         else:
             _check_journal_identity(path, study, keep, journal.header)
         _rebuild(path, study, journal)
