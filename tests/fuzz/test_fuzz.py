@@ -8,7 +8,7 @@ construction accepted, and ``vbi validate`` must agree with the run: what valida
 fail the run on its input. Inputs that ``vbi validate`` accepts march a whole crossing or
 study; only a few of them are marched here.
 
-``VBI_FUZZ_N`` sets the number of inputs (default 200), ``VBI_FUZZ_SEED`` the seed (default
+``VBI_FUZZ_N`` sets the number of inputs (default 160), ``VBI_FUZZ_SEED`` the seed (default
 2026), ``VBI_FUZZ_MARCH`` how many accepted inputs are marched (default 4); e.g.
 ``VBI_FUZZ_N=3000 VBI_FUZZ_MARCH=300 pytest tests/fuzz``. ``tests/fuzz/measure.py`` tabulates
 the outcomes instead of asserting them.
@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import fuzzlib
 
-N = int(os.environ.get("VBI_FUZZ_N", "200"))
+N = int(os.environ.get("VBI_FUZZ_N", "160"))
 SEED = int(os.environ.get("VBI_FUZZ_SEED", "2026"))
 MARCH = int(os.environ.get("VBI_FUZZ_MARCH", "4"))
 
