@@ -101,7 +101,7 @@ def test_nul_in_names_and_paths(cases, capsys):
         ("bridge.section.E", "5e-324", "give a first frequency of 0 Hz"),
         ("bridge.section.I", "1e300", "E I = inf N m^2"),
         ("bridge.section.mass_per_length", "1e-300", "give a first frequency of inf Hz"),
-        ("gravity", "1e308", "gravity: must be in (0, 981] m/s^2, got 1e+308"),
+        ("gravity", "1e308", "gravity: must be in (0, 1e+10] m/s^2, got 1e+308"),
         ("bridge.supports", "[{vertical: 1e-6}, {vertical: 1e-6}]", "the supports do not hold"),
     ],
 )

@@ -53,9 +53,10 @@ from vbi.input import (
 )
 from vbi.spec import Between, Finite, NonNegative, Positive, PositiveInt, Spec
 
-#: Largest gravitational acceleration a case may give (m/s²): 100 g, beyond any planet's
-#: surface and far from where a static load overflows.
-MAX_GRAVITY = 981.0
+#: Largest gravitational acceleration a case may give (m/s²): far beyond any planet (limiting
+#: models use large values: a light vehicle under a large g is a moving force) and far from
+#: where a static load of vehicle masses within double precision overflows.
+MAX_GRAVITY = 1e10
 
 __all__ = [
     "Case",

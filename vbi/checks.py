@@ -93,7 +93,9 @@ def vehicle_problems(spec: VehicleSpec, doc: Document) -> list[Problem]:
             continue
         matrices = (vehicle.K, vehicle.M, vehicle.C)
         scale = max(float(np.abs(m).max()) for m in matrices)
-        tiny = min(float(np.abs(np.diag(vehicle.M)).min()), float(np.abs(vehicle.K).max()))
+        # a massless (moving-force) vehicle is a limiting model: zero masses are allowed
+        masses = np.abs(np.diag(vehicle.M))
+        tiny = float(masses[masses > 0].min()) if (masses > 0).any() else 1.0
         if not (np.isfinite(scale) and scale < 1e150 and tiny > 1e-150):
             return [
                 doc.problem(
