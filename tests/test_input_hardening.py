@@ -118,11 +118,39 @@ QUARTER_CAR = (
 )
 
 
-@pytest.mark.parametrize(("m", "k"), [(4500, 1.7976931348623157e308), (1e-300, 4e5)])
-def test_vehicle_values_beyond_double_precision(cases, capsys, m, k):
-    """(Found by the fuzzer: ``LinAlgError: Eigenvalues did not converge`` at validate.)"""
+@pytest.mark.parametrize(
+    ("m", "k", "expected"),
+    [
+        (4500, 1.7976931348623157e308, "its masses, stiffnesses or dampings give"),
+        (1e-300, 4e5, "its masses, stiffnesses or dampings give"),
+    ],
+)
+def test_vehicle_values_beyond_double_precision(cases, capsys, m, k, expected):
+    """(Found by the fuzzer: ``LinAlgError`` at validate, or at run after validate passed.)"""
     err = run_set(capsys, QUARTER_CAR.format(m=m, k=k))
-    assert "vehicles[0].model: vehicle 'x': its masses, stiffnesses or dampings give" in err
+    assert f"vehicles[0].model: vehicle 'x': {expected}" in err
+
+
+def test_trailer_mass_of_1e21(cases, capsys):
+    """(Found by the fuzzer: validate passed, the run's time step rule raised ``LinAlgError``.)"""
+    from vbi.config import dump_yaml
+
+    data = parse_yaml((ROOT / "vbi/vehicle/library/4-axle-articulated.yaml").read_text()).data
+    data["trailer"]["mass"] = 2**70
+    (cases / "heavy.yaml").write_text(dump_yaml(data))
+    err = one_error(capsys, "validate", "heavy.yaml")
+    assert "its mass matrix is not positive definite in double precision" in err
+    assert run_set(capsys, "vehicles[0].model=heavy.yaml").endswith(err[len("error: heavy.yaml") :])
+
+
+def test_span_of_1e308(cases, capsys):
+    """(Found by the fuzzer: ``OverflowError`` in the section check.)"""
+    assert "over a 1e+308 m span" in run_set(
+        capsys,
+        "bridge={spans: [1e308], supports: "
+        "[pinned, pinned], section: {E: 3.5e10, I: 1.39, "
+        "mass_per_length: 18358}}",
+    )
 
 
 def test_bridge_section_checked_by_validate(cases, capsys):

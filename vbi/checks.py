@@ -105,6 +105,17 @@ def vehicle_problems(spec: VehicleSpec, doc: Document) -> list[Problem]:
                     f"{tiny:.3g}): check the values and their units (kg, N/m, N s/m, kg m^2)",
                 )
             ]
+        try:
+            vehicle.frequencies_hz()  # what the time step rule computes
+        except (np.linalg.LinAlgError, ValueError):
+            return [
+                doc.problem(
+                    (),
+                    f"vehicle '{vehicle.name}': its mass matrix is not positive definite in "
+                    "double precision (masses or inertias of very different orders, e.g. "
+                    f"from {tiny:.3g} to {scale:.3g}): check the values and their units",
+                )
+            ]
         free = ~np.isin(np.arange(vehicle.n_dofs), vehicle.wheel_dof[vehicle.rigid_contact])
         K = vehicle.K[np.ix_(free, free)]
         if free.any() and np.linalg.eigvalsh(K).min() <= 1e-9 * np.abs(K).max():

@@ -269,7 +269,8 @@ def _mutate_text(rng: random.Random, text: str) -> tuple[str, str, bool]:
         tag = rng.choice(["!foo", "!vbi", "!!python/object:os.system", "!!omap"])
         rest = lines[i][len(head) + 1 :].strip() or "1"
         lines[i] = f"{head}: {tag} {rest}\n"
-        return "".join(lines), f"line {i + 1}: tag {tag}", tag != "!!omap"
+        text = "".join(lines)
+        return text, f"line {i + 1}: tag {tag}", tag != "!!omap" and _has_tag(text)
     if op < 0.65 and lines:
         i = rng.randrange(len(lines))
         shift = rng.choice([-2, -1, 1, 2, 3])
@@ -289,6 +290,28 @@ def _mutate_text(rng: random.Random, text: str) -> tuple[str, str, bool]:
     junk = rng.choice(["\t", "\x00", "\x07", "\ufeff", "- ", ": :", "%YAML 9.9\n", "\udcff", "é"])
     pos = rng.randrange(max(1, len(text)))
     return text[:pos] + junk + text[pos:], f"junk {junk!r} at {pos}", junk in ("\x00", "\x07")
+
+
+def _has_tag(text: str) -> bool:
+    """Whether ``text`` really holds a tag beyond YAML's own (a tag written inside a block
+    scalar is text); text that does not parse counts as tagged (it must fail either way)."""
+    from ruamel.yaml import YAML
+
+    try:
+        node = YAML(typ="rt").compose(text)
+    except Exception:
+        return True
+    stack = [node] if node is not None else []
+    while stack:
+        n = stack.pop()
+        tag = getattr(n.tag, "value", n.tag) if getattr(n, "tag", None) is not None else ""
+        if tag and not str(tag).startswith("tag:yaml.org,2002:"):
+            return True
+        value = getattr(n, "value", None)
+        if isinstance(value, list):
+            for item in value:
+                stack.extend(item if isinstance(item, tuple) else [item])
+    return False
 
 
 def _encode(text: str) -> bytes:
@@ -566,6 +589,8 @@ def _worker_main() -> None:  # pragma: no cover - runs in a subprocess
         }
         sys.stdout.write(json.dumps(reply) + "\n")
         sys.stdout.flush()
+        if exc == "Timeout":  # interrupted anywhere (an import, say): start afresh
+            return
 
 
 def _limit_memory() -> None:  # pragma: no cover - in the child

@@ -66,7 +66,7 @@ def _section_scale_problems(spec, mesh) -> list[tuple[tuple, str]]:
     simply supported span of the longest span's length) outside :data:`FREQUENCY_RANGE`."""
     with np.errstate(all="ignore"):
         ei, m = np.asarray(mesh.EI, float), np.asarray(mesh.mass_per_length, float)
-        span = float(max(spec.spans))
+        span = np.float64(max(spec.spans))  # numpy: an overflow is inf, not an exception
         f = (np.pi / span) ** 2 * np.sqrt(ei / m) / (2 * np.pi)
         kl3 = ei / span**3  # stiffness scale, N/m
         mass = m * span
