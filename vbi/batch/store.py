@@ -236,7 +236,8 @@ class StudyStore:
         jpath = journal_path(path)
         journal = scan(jpath)
         try:
-            attrs, rows = _check_readable(path)
+            with damaged_file_errors(path, "study results file"):
+                attrs, rows = _check_readable(path)
         except InputError:
             if journal is None:
                 raise

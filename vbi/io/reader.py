@@ -37,7 +37,15 @@ def damaged_file_errors(path: str | os.PathLike, what: str = "results file") -> 
         yield
     except InputError:
         raise
-    except (OSError, KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
+    except (
+        OSError,
+        KeyError,
+        ValueError,
+        TypeError,
+        IndexError,
+        AttributeError,
+        RuntimeError,
+    ) as exc:
         reason = " ".join(str(exc).split())[:120] or type(exc).__name__
         raise InputError(
             Problem(str(path), (), f"damaged or incomplete {what}: {reason}")
