@@ -33,6 +33,7 @@ __all__ = [
     "check_bridge",
     "check_bridge_document",
     "check_case_document",
+    "check_profile_document",
     "check_vehicle",
     "check_vehicle_document",
     "checked_bridge_spec",
@@ -85,9 +86,36 @@ def vehicle_problems(spec: VehicleSpec, doc: Document) -> list[Problem]:
     """A vehicle (or its towed trailer) that is a mechanism on a rigid road."""
     from vbi.vehicle import build_vehicles
 
-    for vehicle in build_vehicles(spec):
+    with np.errstate(all="ignore"):
+        vehicles = build_vehicles(spec)
+    for vehicle in vehicles:
         if vehicle.n_dofs == 0:
             continue
+        matrices = (vehicle.K, vehicle.M, vehicle.C)
+        scale = max(float(np.abs(m).max()) for m in matrices)
+        # a massless (moving-force) vehicle is a limiting model: zero masses are allowed
+        masses = np.abs(np.diag(vehicle.M))
+        tiny = float(masses[masses > 0].min()) if (masses > 0).any() else 1.0
+        if not (np.isfinite(scale) and scale < 1e150 and tiny > 1e-150):
+            return [
+                doc.problem(
+                    (),
+                    f"vehicle '{vehicle.name}': its masses, stiffnesses or dampings give "
+                    f"matrices beyond double precision (entries up to {scale:.3g}, down to "
+                    f"{tiny:.3g}): check the values and their units (kg, N/m, N s/m, kg m^2)",
+                )
+            ]
+        try:
+            vehicle.frequencies_hz()  # what the time step rule computes
+        except (np.linalg.LinAlgError, ValueError):
+            return [
+                doc.problem(
+                    (),
+                    f"vehicle '{vehicle.name}': its mass matrix is not positive definite in "
+                    "double precision (masses or inertias of very different orders, e.g. "
+                    f"from {tiny:.3g} to {scale:.3g}): check the values and their units",
+                )
+            ]
         free = ~np.isin(np.arange(vehicle.n_dofs), vehicle.wheel_dof[vehicle.rigid_contact])
         K = vehicle.K[np.ix_(free, free)]
         if free.any() and np.linalg.eigvalsh(K).min() <= 1e-9 * np.abs(K).max():
@@ -136,6 +164,35 @@ def load_vehicle(ref: str, referrer: Document | None = None, at: tuple = ()) -> 
 def check_vehicle_document(doc: Document) -> VehicleSpec:
     """``vbi validate`` for vehicle files."""
     return checked_vehicle_spec(doc)
+
+
+# --------------------------------------------------------------------------- road profiles
+
+#: The range over which ``vbi validate`` builds a profile definition (m): the range that
+#: ``vbi profile`` shows it over without ``--length``.
+PROFILE_RANGE = (0.0, 100.0)
+
+
+def check_profile_document(doc: Document):
+    """``vbi validate`` for profile definitions: the spec and its files, then the road built
+    over :data:`PROFILE_RANGE`, so that what a generator refuses whatever the range (an ISO
+    8608 band that needs more samples than ``road_samples``) is found before ``vbi profile``
+    or a run. A measured file that does not cover the nominal range is not an error here."""
+    from vbi.input.road import check_document
+    from vbi.road import RoadExtent, build_road, track_count
+
+    spec = check_document(doc)
+    lo, hi = PROFILE_RANGE
+    extent = RoadExtent(lo, hi, lo, hi, track_count(spec, doc.base_dir))
+    try:
+        build_road(spec, extent, base_dir=doc.base_dir)
+    except InputError as exc:
+        # a generator's own refusal (its source is "<kind> profile") is the file's problem;
+        # a measured profile too short for the nominal range is not (a case sets the range)
+        own = [p for p in exc.problems if p.source.endswith(" profile")]
+        if own:
+            raise InputError(doc.problem(p.path, p.message) for p in own) from None
+    return spec
 
 
 # --------------------------------------------------------------------------- cases

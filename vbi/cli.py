@@ -15,8 +15,10 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+import numpy as np
+
 from vbi import __version__
-from vbi.errors import InputError, RunError, UsageError
+from vbi.errors import InputError, RunError, UsageError, one_line
 
 #: Subcommand modules under vbi.commands, in the order ``vbi --help`` lists them.
 COMMANDS: tuple[str, ...] = (
@@ -58,7 +60,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from vbi.limits import recording_inputs
 
     try:
-        with recording_inputs():  # what a command reads it never writes (vbi.io.atomic)
+        # what a command reads it never writes (vbi.io.atomic); a non-finite result is an
+        # error of its own, once
+        with recording_inputs(), np.errstate(all="ignore"):
             return int(args.func(args) or 0)
     except UsageError as exc:
         for problem in exc.problems:
@@ -69,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"error: {problem}", file=sys.stderr)
         return 1
     except RunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"error: {one_line(str(exc))}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

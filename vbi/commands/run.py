@@ -174,12 +174,13 @@ def run(args: argparse.Namespace) -> int:
     from vbi.io.atomic import stale_temporaries
     from vbi.io.lock import output_lock
     from vbi.io.outputs import check_not_input, check_replaceable
-    from vbi.limits import recording_inputs
+    from vbi.limits import check_output_path, recording_inputs
 
     with recording_inputs() as inputs:
         case = load_case(args.case, args.overrides)
         out = output_path(args, case)
-        if out is not None:
+        if out is not None:  # before the march: a bad name or folder costs nothing
+            check_output_path(out, "results file")
             flag = "-o" if args.output else "output.file"
             check_not_input(out, [Path(args.case).resolve(), *inputs], flag)
             check_replaceable(out, ("vbi.results",), args.overwrite, flag)
@@ -194,16 +195,17 @@ def _run(args: argparse.Namespace, case, out: Path | None) -> int:
     from vbi.errors import RunError
     from vbi.simulate import simulate
 
-    if args.coupling:
+    if args.coupling is not None:
         from vbi.coupling import METHODS
-        from vbi.errors import Problem, UsageError
+        from vbi.errors import Problem, UsageError, excerpt
 
         if args.coupling not in METHODS:
             raise UsageError(
                 Problem(
                     "--coupling",
                     (),
-                    f"unknown coupling {args.coupling!r}; expected one of: {', '.join(METHODS)}",
+                    f"unknown coupling {excerpt(args.coupling)}; expected one of: "
+                    + ", ".join(METHODS),
                 )
             )
     update, close = progress_bar(args.progress)
