@@ -237,7 +237,8 @@ def test_bridge_file_where_a_vehicle_is_expected(cases, capsys):
 
 
 def test_empty_coupling_and_sensors(cases, capsys):
-    assert "unknown coupling ''" in one_error(capsys, "run", CASE, "--no-output", "--coupling", "")
+    code, err = cli(capsys, "run", CASE, "--no-output", "--coupling", "")
+    assert code == 2 and len(err) == 1 and "unknown coupling ''" in err[0]  # a usage error
     assert "output.sensors: expected at least 1 item, got 0" in run_set(capsys, "output.sensors=[]")
 
 
@@ -251,8 +252,9 @@ def test_batch_options(cases, capsys):
     assert code == 2
     err = one_error(capsys, "batch", study, "-o", "no/such/dir/out.h5")
     assert "folder 'no/such/dir' does not exist" in err
-    err = one_error(capsys, "batch", study, "-o", "x.h5", "--scheduler", "dask://a:b:c:1")
-    assert err.startswith("error: --scheduler: expected local, dask-local or dask://HOST:PORT")
+    code, err = cli(capsys, "batch", study, "-o", "x.h5", "--scheduler", "dask://a:b:c:1")
+    assert code == 2 and len(err) == 1, err  # a usage error
+    assert err[0].startswith("error: --scheduler: 'a:b:c' is not a host name or IP address")
     assert not (cases / "x.h5").exists()
 
 

@@ -84,6 +84,8 @@ def history_bytes(
     if window is None:
         return steps * (3 * n_dof + outputs) * 8.0
     per_step = 3 * (n_dof - n_bridge_dof) + outputs
+    if not math.isfinite(steps):  # a step count past any limit: refused by the caller
+        return math.inf
     kept = math.ceil(steps / max(1, int(every)))
     return (steps * per_step + kept * 2 * n_bridge_dof + (window + 1) * 3 * n_dof) * 8.0
 

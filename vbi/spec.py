@@ -105,7 +105,12 @@ def Finite(unit: str = ""):
 
 def Between(low: float, high: float, unit: str = ""):
     """A finite float in (low, high] in ``unit``: a quantity with a physical range."""
-    return _number(unit, lambda v: low < v <= high, f"in ({low:g}, {high:g}]")
+    return _number(
+        unit,
+        lambda v: low < v <= high,
+        f"in ({low:g}, {high:g}]",
+        {"exclusiveMinimum": low, "maximum": high},
+    )
 
 
 def Fraction(low: float = 0.0, high: float = 1.0, *, open_high: bool = False):
