@@ -75,8 +75,15 @@ def _modal_problems(spec) -> list[tuple[tuple, str]]:
     return modal_problems(spec, None if spec.of is None else build_bridge(spec.of))
 
 
+def _plate(spec, sensors: np.ndarray | None) -> Bridge:
+    """A Bogner–Fox–Schmit plate deck; grid lines run through the sensors."""
+    from vbi.bridge.plate import build_plate
+
+    return build_plate(spec, sensors)
+
+
 #: Bridge models by ``spec.kind``.
-BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal}
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal, "plate": _plate}
 
 #: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
 #: the input layer accepted, found without building the whole model (kinds without an entry

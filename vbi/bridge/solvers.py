@@ -29,6 +29,7 @@ __all__ = [
     "DenseBridgeSolver",
     "DiagonalBridgeSolver",
     "banded_or_dense",
+    "deck_solver",
     "to_banded_upper",
 ]
 
@@ -140,3 +141,13 @@ def banded_or_dense(Khat: sp.spmatrix, half_bandwidth: int):
     if Khat.shape[0] <= DENSE_LIMIT:
         return DenseBridgeSolver(Khat)
     return BandedBridgeSolver(Khat, half_bandwidth)
+
+
+def deck_solver(Khat: sp.spmatrix):
+    """The measured rule of the deck kinds (plates, grillages): :func:`banded_or_dense` on
+    K̂'s own half-bandwidth (the decks number their DOFs across the deck fastest). On a
+    3,360-DOF plate one banded solve took 0.45 ms against 1.4–5 ms for SuperLU
+    (``scipy.sparse.linalg.splu``, MMD/COLAMD/natural orderings), so no sparse LU strategy."""
+    coo = sp.coo_matrix(Khat)
+    kd = int(np.abs(coo.row - coo.col).max()) if coo.nnz else 0
+    return banded_or_dense(Khat, kd)

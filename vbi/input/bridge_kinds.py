@@ -18,6 +18,7 @@ from typing import Any, TypeAlias
 
 from vbi.input.bridge import BeamSpec
 from vbi.input.modal import ModalSpec, modal_spec_from
+from vbi.input.plate import PlateSpec
 from vbi.spec import Spec
 
 __all__ = [
@@ -33,13 +34,13 @@ __all__ = [
 DEFAULT_BRIDGE_KIND = "beam"
 
 #: kind -> spec model, in the order error messages list them.
-BRIDGE_KINDS: dict[str, type[Spec]] = {"beam": BeamSpec, "modal": ModalSpec}
+BRIDGE_KINDS: dict[str, type[Spec]] = {"beam": BeamSpec, "modal": ModalSpec, "plate": PlateSpec}
 
 #: kind -> ``loader(doc) -> spec`` for kinds whose documents refer to other files.
 BRIDGE_LOADERS: dict[str, Callable[[Any, Callable], Spec]] = {"modal": modal_spec_from}
 
 #: A validated bridge spec: the union of the registered kinds' models.
-BridgeSpec: TypeAlias = BeamSpec | ModalSpec
+BridgeSpec: TypeAlias = BeamSpec | ModalSpec | PlateSpec
 
 
 def register_bridge_kind(
