@@ -181,3 +181,55 @@ def test_points_off_the_plate_and_rigid_plates_are_refused():
             sides="free",
             section={"E": E, "thickness": T, "density": RHO},
         )
+
+
+def modal_series_moving_force(t, xs, ys, y0, P, v, terms=60):
+    """Deflection (m, up) at (xs, ys) of the undamped simply supported plate under a force P
+    (N, down) moving along y = y0 from x = 0 at speed v (m/s): Σ φ_mn(xs, ys) q_mn(t) with
+    q̈ + ω² q = −P φ_mn(vt, y0) from rest, q = F/(ω² − Ω²)(sin Ωt − Ω/ω sin ωt)."""
+    m = np.arange(1, terms + 1, dtype=float)[:, None, None]
+    n = np.arange(1, terms + 1, dtype=float)[None, :, None]
+    am, bn = m * np.pi / A, n * np.pi / B
+    scale = 2 / np.sqrt(MASS * A * B)
+    omega = np.sqrt(D / MASS) * (am**2 + bn**2)
+    big_omega = am * v
+    force = -P * scale * np.sin(bn * (y0 + B / 2))
+    tt = np.asarray(t)[None, None, :]
+    q = (
+        force
+        / (omega**2 - big_omega**2)
+        * (np.sin(big_omega * tt) - big_omega / omega * np.sin(omega * tt))
+    )
+    phi = scale * np.sin(am * xs) * np.sin(bn * (ys + B / 2))
+    return (phi * q).sum(axis=(0, 1))
+
+
+def test_a_moving_force_over_a_simply_supported_plate_matches_the_modal_series():
+    from crossing import make_case, moving_force
+
+    from vbi.simulate import simulate
+
+    P, v, y0 = 100e3, 20.0, 1.0
+    bridge = {
+        "kind": "plate",
+        "spans": [A],
+        "width": B,
+        "supports": ["simple", "simple"],
+        "sides": ["simple", "simple"],
+        "elements_per_span": 12,
+        "elements_across": 6,
+        "section": {"E": E, "thickness": T, "poisson": NU, "density": RHO},
+    }
+    force = moving_force(P)
+    case = make_case(
+        bridge=bridge,
+        vehicles=[{"model": force, "speed": v, "start": 0.0, "y": y0}],
+        solver={"dt": 2.5e-4},
+        output={"sensors": [{"name": "mid", "x": A / 2}]},
+    )
+    r = simulate(case)
+    on = r.t <= A / v
+    exact = modal_series_moving_force(r.t[on], A / 2, 0.0, y0, P, v)
+    got = r.sensor("mid").deflection[on]
+    error = np.abs(got - exact).max() / np.abs(exact).max()
+    assert error < 2e-3, error  # Newmark's O(dt²) phase error dominates (0.12 %)

@@ -11,6 +11,7 @@ output::
         start: -10.0                # x of the front axle at t = 0 [m]
         direction: 1                # +1 toward +x, -1 toward -x
         acceleration: 0.0           # m/s², uniform from t = 0
+        lane: 1                     # on a deck: the bridge file's lane 1, or y: 1.75 (m)
     road: {profile: smooth}         # see vbi.road
     gravity: 9.81                   # m/s²
     solver: {coupling: lagrange, dt: 0.001, newmark: average-acceleration,
@@ -29,7 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from vbi.config import (
     Document,
@@ -51,7 +52,7 @@ from vbi.input import (
     road_spec_from,
     vehicle_spec_from,
 )
-from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec
+from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = [
     "Case",
@@ -116,13 +117,25 @@ class OutputSpec(Spec):
 
 
 class VehicleEntrySpec(Spec):
-    """A vehicle in the event, as written in the case (its model still a reference)."""
+    """A vehicle in the event, as written in the case (its model still a reference).
+
+    ``lane`` (a lane of the bridge file, from 1) or ``y`` (m, positive left) puts the
+    vehicle's centre line across a deck (default: y = 0); a beam ignores it.
+    """
 
     model: str | dict[str, Any]
     speed: Positive("m/s")
     start: Finite("m")
     direction: Literal[1, -1] = 1
     acceleration: Finite("m/s^2") = 0.0
+    lane: PositiveInt | None = None
+    y: Finite("m") | None = None
+
+    @model_validator(mode="after")
+    def _one_position(self):
+        if self.lane is not None and self.y is not None:
+            raise bad("give either lane (a lane number of the bridge) or y (m), not both")
+        return self
 
 
 class CaseFileSpec(Spec):
@@ -148,6 +161,8 @@ class CaseVehicle:
     direction: int
     acceleration: float
     source: str  # where the model came from (library name, path, or "inline")
+    lane: int | None = None  # a lane of the bridge (from 1), or
+    y: float | None = None  # the centre line's lateral position (m, positive left)
 
 
 @dataclass(frozen=True)
@@ -311,7 +326,14 @@ def case_from_document(
             spec, source = vehicle_spec(doc, i, entry.model)
             vehicles.append(
                 CaseVehicle(
-                    spec, entry.speed, entry.start, entry.direction, entry.acceleration, source
+                    spec,
+                    entry.speed,
+                    entry.start,
+                    entry.direction,
+                    entry.acceleration,
+                    source,
+                    entry.lane,
+                    entry.y,
                 )
             )
         except InputError as exc:

@@ -101,6 +101,10 @@ class Plan:
     tracks : tuple of ndarray of int
         Per vehicle, the road track under each wheel.
     warnings : tuple of str
+    lateral : tuple of ndarray
+        Per vehicle, each wheel's lateral position y on the deck (m, positive left): the
+        vehicle's centre line (``lane`` or ``y`` of its case entry) plus the wheel's side,
+        mirrored for vehicles driving toward −x.
     """
 
     case: Case
@@ -115,6 +119,7 @@ class Plan:
     t: np.ndarray
     tracks: tuple
     warnings: tuple[str, ...]
+    lateral: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -290,6 +295,35 @@ def _vehicles(case: Case, length: float, warnings: list[str]):
     return models, entry_of, motions
 
 
+def _centre_line(case: Case, i: int, bridge: Bridge) -> float:
+    """The lateral position (m) of vehicle ``i``'s centre line: its ``y``, its lane's centre
+    (the bridge's ``lanes``), or 0."""
+    entry = case.vehicles[i]
+    if entry.y is not None:
+        return float(entry.y)
+    if entry.lane is None:
+        return 0.0
+    lanes = tuple(getattr(bridge, "lanes", ()) or ())
+    if entry.lane > len(lanes):
+        have = f"defines {len(lanes)} lane(s)" if lanes else "defines no lanes"
+        raise case.document.error(
+            ("vehicles", i, "lane"),
+            f"bridge {bridge.name!r} {have}; give a lane in 1..{len(lanes)} or y (m)"
+            if lanes
+            else f"bridge {bridge.name!r} {have}; give y (m) instead",
+        )
+    return float(lanes[entry.lane - 1][0])
+
+
+def _lateral(case: Case, bridge: Bridge, models, entry_of, motions) -> tuple:
+    """Per vehicle, each wheel's y on the deck (m): centre line + side (mirrored for −x)."""
+    out = []
+    for model, i, motion in zip(models, entry_of, motions, strict=True):
+        side = np.broadcast_to(np.asarray(model.wheel_lateral, float), (model.n_wheels,))
+        out.append(_centre_line(case, i, bridge) + motion.direction * side)
+    return tuple(out)
+
+
 def _last_offset(model) -> float:
     return float(np.max(model.wheel_offset)) if len(model.wheel_offset) else 0.0
 
@@ -433,6 +467,7 @@ def plan(case: Case, *, seed=None) -> Plan:
         t,
         tuple(tracks),
         tuple(warnings),
+        _lateral(case, bridge, models, entry_of, motions),
     )
 
 
@@ -449,7 +484,8 @@ def build(plan: Plan) -> Prepared:
             tracks,
             bridge,
             road,
-            [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
+            list(plan.lateral)
+            or [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
         )
     except OffDeck as exc:  # a wheel path leaves a surface deck's mesh
         raise doc.error(("bridge",), f"a wheel path leaves the deck: {exc}") from None
