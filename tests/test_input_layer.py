@@ -46,13 +46,16 @@ def test_a_bridge_without_kind_is_a_beam():
 
 
 def test_an_unknown_bridge_kind_names_the_key_and_the_known_kinds():
-    (message,) = problems("kind: grillage\n" + BEAM)
+    (message,) = problems("kind: truss\n" + BEAM)
     assert message == (
-        "bridges/x.yaml: kind: unknown bridge kind 'grillage'; "
-        "expected one of: beam, modal (line 1)"
+        "bridges/x.yaml: kind: unknown bridge kind 'truss'; "
+        "expected one of: beam, modal, plate, grillage (line 1)"
     )
     (message,) = problems("kind: bem\n" + BEAM)
-    expected = "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam, modal"
+    expected = (
+        "unknown bridge kind 'bem' (did you mean 'beam'?); expected one of: beam, modal, "
+        "plate, grillage"
+    )
     assert expected in message
 
 

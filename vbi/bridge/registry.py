@@ -82,8 +82,26 @@ def _plate(spec, sensors: np.ndarray | None) -> Bridge:
     return build_plate(spec, sensors)
 
 
+def _grillage(spec, sensors: np.ndarray | None) -> Bridge:
+    """A grillage of girders and transverse members; the sensors' x become stations."""
+    from vbi.bridge.grillage import build_grillage
+
+    return build_grillage(spec, sensors)
+
+
+def _grillage_problems(spec) -> list[tuple[tuple, str]]:
+    from vbi.bridge.grillage import grillage_problems
+
+    return grillage_problems(spec)
+
+
 #: Bridge models by ``spec.kind``.
-BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal, "plate": _plate}
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {
+    "beam": _beam,
+    "modal": _modal,
+    "plate": _plate,
+    "grillage": _grillage,
+}
 
 #: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
 #: the input layer accepted, found without building the whole model (kinds without an entry
@@ -91,6 +109,7 @@ BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal, "plat
 BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {
     "beam": _beam_problems,
     "modal": _modal_problems,
+    "grillage": _grillage_problems,
 }
 
 

@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping
 from typing import Any, TypeAlias
 
 from vbi.input.bridge import BeamSpec
+from vbi.input.grillage import GrillageSpec
 from vbi.input.modal import ModalSpec, modal_spec_from
 from vbi.input.plate import PlateSpec
 from vbi.spec import Spec
@@ -34,13 +35,18 @@ __all__ = [
 DEFAULT_BRIDGE_KIND = "beam"
 
 #: kind -> spec model, in the order error messages list them.
-BRIDGE_KINDS: dict[str, type[Spec]] = {"beam": BeamSpec, "modal": ModalSpec, "plate": PlateSpec}
+BRIDGE_KINDS: dict[str, type[Spec]] = {
+    "beam": BeamSpec,
+    "modal": ModalSpec,
+    "plate": PlateSpec,
+    "grillage": GrillageSpec,
+}
 
 #: kind -> ``loader(doc) -> spec`` for kinds whose documents refer to other files.
 BRIDGE_LOADERS: dict[str, Callable[[Any, Callable], Spec]] = {"modal": modal_spec_from}
 
 #: A validated bridge spec: the union of the registered kinds' models.
-BridgeSpec: TypeAlias = BeamSpec | ModalSpec | PlateSpec
+BridgeSpec: TypeAlias = BeamSpec | ModalSpec | PlateSpec | GrillageSpec
 
 
 def register_bridge_kind(
