@@ -117,7 +117,8 @@ def test_csv_tables_have_units_and_exact_values(results, tmp_path):
     assert header[1:] == [
         f"mid, span {key.replace('_', ' ')} [{units}]"
         for key, units, _, _ in SENSOR_QUANTITIES
-        if not np.isnan(s.histories[key]).all()  # no reaction off a support, no fibre strain
+        if key in s.histories  # the beam offers no plate moments
+        and not np.isnan(s.histories[key]).all()  # no reaction off a support, no fibre strain
     ]  # a comma in a sensor name is quoted, not a new column
     np.testing.assert_array_equal(values[:, 0], results.t)
     np.testing.assert_array_equal(values[:, 4], results.sensors[0].moment)

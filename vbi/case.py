@@ -99,12 +99,22 @@ class SensorSpec(Spec):
     """A point of the bridge where responses are recorded.
 
     ``fibre_z`` (m, up from the neutral axis; the soffit is negative) adds the bending strain
-    −z M/EI there (tension positive). The reaction is recorded at sensors on a support.
+    −z M/EI there (tension positive). The reaction is recorded at sensors on a support. On a
+    deck ``y`` (m, positive left; default 0) places the sensor across it, or ``girder`` (from
+    1) on a grillage's girder line.
     """
 
     name: Annotated[str, Field(min_length=1)]
     x: Finite("m")
+    y: Finite("m") | None = None
+    girder: PositiveInt | None = None
     fibre_z: Finite("m") | None = None
+
+    @model_validator(mode="after")
+    def _one_lateral(self):
+        if self.y is not None and self.girder is not None:
+            raise bad("give either y (m) or girder (a girder number), not both")
+        return self
 
 
 class OutputSpec(Spec):

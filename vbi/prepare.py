@@ -190,14 +190,43 @@ def solver_problems(doc: Document) -> list[Problem]:
     return problems
 
 
-def _sensors(case: Case, bridge: Bridge) -> list[tuple[str, float]]:
-    """The case's sensors (name, x), each on the deck, or the bridge model's defaults."""
+def _sensor_point(case: Case, j: int) -> tuple[float, float]:
+    """(x, y) in m of sensor ``j``: its y, its girder's line (a grillage), or y = 0."""
+    s = case.output.sensors[j]
+    if s.girder is None:
+        return float(s.x), float(s.y or 0.0)
+    girders = getattr(case.bridge, "girders", None)
+    if not girders:
+        raise case.document.error(
+            ("output", "sensors", j, "girder"),
+            "the bridge has no girders (only a grillage has); give y (m) instead",
+        )
+    if s.girder > len(girders):
+        raise case.document.error(
+            ("output", "sensors", j, "girder"),
+            f"the bridge has {len(girders)} girders (1..{len(girders)}), got {s.girder}",
+        )
+    return float(s.x), float(girders[s.girder - 1].y)
+
+
+def _sensor_points(case: Case) -> list[tuple[float, float]] | None:
+    given = case.output.sensors
+    return None if given is None else [_sensor_point(case, j) for j in range(len(given))]
+
+
+def _sensors(case: Case, bridge: Bridge) -> list:
+    """The case's sensors (name, x) — (name, (x, y)) off a deck's axis — each on the deck,
+    or the bridge model's defaults."""
     if case.output.sensors is None:
-        return [(name, float(x)) for name, (x, _) in bridge.default_sensors()]
+        return [
+            (name, float(x) if y == 0 else (float(x), float(y)))
+            for name, (x, y) in bridge.default_sensors()
+        ]
     doc = case.document
     extent = bridge.extent
     given = case.output.sensors
-    on = bridge.on_deck(np.array([[s.x, 0.0] for s in given], float).reshape(-1, 2))
+    points = np.array(_sensor_points(case), float).reshape(-1, 2)
+    on = bridge.on_deck(points)
     sensors, names = [], set()
     for j, (s, ok) in enumerate(zip(given, on, strict=True)):
         if not ok:
@@ -205,10 +234,16 @@ def _sensors(case: Case, bridge: Bridge) -> list[tuple[str, float]]:
                 ("output", "sensors", j, "x"),
                 f"must be on the bridge, in [{extent.x_min:g}, {extent.x_max:g}] m, got {s.x:g}",
             )
+        y = points[j, 1]
+        if s.y is not None and not extent.y_min - 1e-9 <= y <= extent.y_max + 1e-9:
+            raise doc.error(
+                ("output", "sensors", j, "y"),
+                f"must be on the deck, in [{extent.y_min:g}, {extent.y_max:g}] m, got {y:g}",
+            )
         if s.name in names:
             raise doc.error(("output", "sensors", j, "name"), f"duplicate sensor name {s.name!r}")
         names.add(s.name)
-        sensors.append((s.name, float(s.x)))
+        sensors.append((s.name, float(s.x) if y == 0 else (float(s.x), float(y))))
     return sensors
 
 
@@ -422,8 +457,7 @@ def plan(case: Case, *, seed=None) -> Plan:
     _check_solver(case)
     doc = case.document
     warnings: list[str] = []
-    given = case.output.sensors
-    bridge = build_bridge(case.bridge, None if given is None else [s.x for s in given])
+    bridge = build_bridge(case.bridge, _sensor_points(case))
     sensors = _sensors(case, bridge)
     length = bridge.length
     models, entry_of, motions = _vehicles(case, length, warnings)
