@@ -1,6 +1,6 @@
 # A 20 m simply supported two-lane highway bridge as a grillage: four steel plate girders
 # under a 0.22 m concrete slab (the composite girder's I in steel units), slab strips as the
-# transverse members, end diaphragms. First mode (bending) 5.2 Hz, then torsion.
+# transverse members, end diaphragms. Modes (vbi modes): bending 5.69 Hz, torsion 5.74 Hz.
 name: four-girder-20m
 kind: grillage
 description: >-

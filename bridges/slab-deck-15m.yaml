@@ -1,5 +1,5 @@
 # A 15 m simply supported solid reinforced-concrete slab deck as a Kirchhoff plate
-# (Bogner-Fox-Schmit elements), free edges along the sides. First mode 6.2 Hz.
+# (Bogner-Fox-Schmit elements), free edges along the sides. Modes: bending 6.07 Hz, torsion 15.5 Hz.
 name: slab-deck-15m
 kind: plate
 description: >-

@@ -233,3 +233,18 @@ def test_a_moving_force_over_a_simply_supported_plate_matches_the_modal_series()
     got = r.sensor("mid").deflection[on]
     error = np.abs(got - exact).max() / np.abs(exact).max()
     assert error < 2e-3, error  # Newmark's O(dt²) phase error dominates (0.12 %)
+
+
+def test_mode_types_name_the_closed_form_half_waves():
+    from vbi.bridge.mode_types import mode_types
+
+    b = plate(12, 8)
+    modes = b.modes(6)
+    m, n = np.meshgrid(np.arange(1, 8), np.arange(1, 8), indexing="ij")
+    omega = (m / A) ** 2 + (n / B) ** 2
+    order = np.argsort(omega.ravel())[:6]
+    expected = [
+        f"{'bending' if k % 2 else 'torsion'} {j},{k}"
+        for j, k in zip(m.ravel()[order], n.ravel()[order], strict=True)
+    ]
+    assert mode_types(b, modes.shapes) == expected

@@ -8,6 +8,7 @@ import argparse
 import numpy as np
 
 from vbi.bridge.modal import export_modes, modal_damping
+from vbi.bridge.mode_types import mode_types
 from vbi.bridge.registry import build_bridge
 from vbi.checks import load_bridge
 from vbi.commands._common import format_table, print_json
@@ -62,6 +63,9 @@ def _summary(args: argparse.Namespace) -> dict:
             rayleigh={"alpha_per_s": alpha, "beta_s": beta},
         )
     out.update(dofs=bridge.ndof, frequencies_hz=modes.frequencies_hz, damping_ratios=ratios)
+    types = mode_types(bridge, modes.shapes)
+    if types is not None:  # a deck: bending or torsion, with the half-waves along it
+        out.update(kind=type(bridge).__name__, mode_types=types)
     if args.export:
         try:
             files = export_modes(bridge, args.n, args.export)
@@ -87,13 +91,18 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         print(f"bridge {summary['bridge']}: length {summary['length_m']:g} m")
-        print(f"{summary['dofs']} DOFs (modal coordinates)")
+        what = "modal coordinates" if "mode_types" not in summary else summary["kind"]
+        print(f"{summary['dofs']} DOFs ({what})")
     freqs = np.asarray(summary["frequencies_hz"])
     rows = [
         (k + 1, f, 2 * np.pi * f, 1 / f if f > 0 else float("inf"), 100 * z)
         for k, (f, z) in enumerate(zip(freqs, summary["damping_ratios"], strict=True))
     ]
-    print(format_table(["mode", "f [Hz]", "omega [rad/s]", "T [s]", "damping [%]"], rows))
+    header = ["mode", "f [Hz]", "omega [rad/s]", "T [s]", "damping [%]"]
+    if "mode_types" in summary:
+        header.append("type")
+        rows = [(*row, t) for row, t in zip(rows, summary["mode_types"], strict=True)]
+    print(format_table(header, rows))
     for path in summary.get("exported", ()):
         print(f"wrote {path}")
     return 0
