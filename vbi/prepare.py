@@ -332,13 +332,14 @@ def _vehicles(case: Case, length: float, warnings: list[str]):
 
 def _centre_line(case: Case, i: int, bridge: Bridge) -> float:
     """The lateral position (m) of vehicle ``i``'s centre line: its ``y``, its lane's centre
-    (the bridge's ``lanes``), or 0."""
+    (the bridge file's ``lanes``; a modal bridge's ``of``), or 0."""
     entry = case.vehicles[i]
     if entry.y is not None:
         return float(entry.y)
     if entry.lane is None:
         return 0.0
-    lanes = tuple(getattr(bridge, "lanes", ()) or ())
+    spec = case.bridge  # a deck's lanes, or those of the deck a modal bridge reduces
+    lanes = tuple(getattr(spec, "lanes", ()) or getattr(getattr(spec, "of", None), "lanes", ()))
     if entry.lane > len(lanes):
         have = f"defines {len(lanes)} lane(s)" if lanes else "defines no lanes"
         raise case.document.error(
@@ -347,7 +348,7 @@ def _centre_line(case: Case, i: int, bridge: Bridge) -> float:
             if lanes
             else f"bridge {bridge.name!r} {have}; give y (m) instead",
         )
-    return float(lanes[entry.lane - 1][0])
+    return float(lanes[entry.lane - 1].centre)
 
 
 def _lateral(case: Case, bridge: Bridge, models, entry_of, motions) -> tuple:

@@ -102,9 +102,13 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
         response[:, :, nb:] = -Zg.T
         at = np.take_along_axis(response[:, :, :nb], D[:, None, :], axis=2)  # (m, j, i k)
         at = at.reshape(m, n_w, n_w, width).transpose(0, 2, 3, 1)  # (m, i, k, j) = Y_j[d_ik]
-    elif inv is not None:
-        block = inv[D[:, :, None], D[:, None, :]].reshape(m, n_w, width, n_w, width)
-        at = (block * w[:, None, None, :, :]).sum(axis=4)  # (m, i, k, j) = Y_j[d_ik]
+    elif inv is not None:  # gathered from K̂⁻¹ between the DOFs the chunk's wheels touch
+        touched, local = np.unique(D, return_inverse=True)
+        sub = inv[np.ix_(touched, touched)]  # small and in cache: a deck's K̂⁻¹ is not
+        local = local.reshape(D.shape)
+        block = sub.take(local[:, :, None] * touched.size + local[:, None, :])
+        block = block.reshape(m, n_w, width, n_w, width)
+        at = np.einsum("mikjl,mjl->mikj", block, w)  # (m, i, k, j) = Y_j[d_ik]
     else:
         nb = solver.n
         rhs = np.zeros((nb + 1, m * n_w), order="F")  # a spare row nb takes zero weights
