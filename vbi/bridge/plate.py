@@ -124,6 +124,7 @@ class PlateBridge:
             kinds = (("w", "m"), ("theta_y", "rad"), ("theta_x", "rad"), ("twist", "1/m"))
             names, units = [], []
             full = np.flatnonzero(self.dof_index >= 0)
+            full = full[np.argsort(self.dof_index[full])]  # in the order of the DOFs
             dx, dy = np.divmod(full, 2 * ny)
             for a, b in zip(dx, dy, strict=True):
                 kind = kinds[(a % 2) + 2 * (b % 2)]
@@ -260,8 +261,9 @@ def _lines(spec, sensors) -> tuple[HermiteLine, HermiteLine]:
     return HermiteLine(nodes_x), HermiteLine(nodes_y)
 
 
-def plate_matrices(line_x, line_y, rigidities, free) -> tuple[sp.csc_matrix, sp.csc_matrix]:
-    """(K, M) on the free tensor DOFs ``free`` (bool, x-major) of a BFS plate."""
+def plate_matrices(line_x, line_y, rigidities, keep) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+    """(K, M) of a BFS plate on the tensor DOFs ``keep`` (x-major indices, in the order of
+    the reduced DOFs)."""
     Dx, Dy, D1, Dxy, mass = rigidities
     A, B = line_x.matrix, line_y.matrix
     K = (
@@ -271,10 +273,19 @@ def plate_matrices(line_x, line_y, rigidities, free) -> tuple[sp.csc_matrix, sp.
         + 4 * Dxy * sp.kron(A(1, 1), B(1, 1))
     )
     M = mass * sp.kron(A(0, 0), B(0, 0))
-    keep = np.flatnonzero(free)
     K = sp.csc_matrix(sp.csr_matrix(K)[keep][:, keep])
     M = sp.csc_matrix(sp.csr_matrix(M)[keep][:, keep])
     return 0.5 * (K + K.T), 0.5 * (M + M.T)
+
+
+def _node_order(full: np.ndarray, nx: int, ny: int) -> np.ndarray:
+    """The tensor DOFs ``full`` (x-major) numbered node by node, the four DOFs of a node
+    together and the shorter grid direction fastest: K̂'s half-bandwidth is then about
+    4 (n + 2) for n nodes across, against 6 n in the tensor order (benchmarks/decks.py)."""
+    X, Y = np.divmod(full, 2 * ny)
+    (ix, dx), (iy, dy) = np.divmod(X, 2), np.divmod(Y, 2)
+    node = ix * ny + iy if ny <= nx else iy * nx + ix
+    return full[np.argsort(4 * node + 2 * dx + dy, kind="stable")]
 
 
 def build_plate(spec, sensors=None) -> PlateBridge:
@@ -294,10 +305,11 @@ def build_plate(spec, sensors=None) -> PlateBridge:
     free_x = _free_line(line_x.nodes.size, at_x)
     free_y = _free_line(line_y.nodes.size, at_y)
     free = (free_x[:, None] & free_y[None, :]).ravel()
+    keep = _node_order(np.flatnonzero(free), line_x.nodes.size, line_y.nodes.size)
     index = np.full(free.size, -1, dtype=np.intp)
-    index[free] = np.arange(int(free.sum()))
+    index[keep] = np.arange(keep.size)
     rig = spec.section.rigidities()
-    K, M = plate_matrices(line_x, line_y, rig, free)
+    K, M = plate_matrices(line_x, line_y, rig, keep)
     name = spec.name or "plate"
     lanes = tuple((lane.centre, lane.width) for lane in spec.lanes)
     bare = PlateBridge(
