@@ -25,6 +25,7 @@ from vbi.coupling import march
 from vbi.simulate import prepare
 
 L, B, SPEED = 20.0, 10.0, 20.0
+TRUCK = "5-axle-articulated-3d"
 LANES = [{"centre": -2.0, "width": 3.5}, {"centre": 2.0, "width": 3.5}]
 
 
@@ -58,9 +59,16 @@ def grillage(nx: int) -> dict:
     }
 
 
+def _truck_length() -> float:
+    from vbi.input import load_vehicle
+    from vbi.vehicle import build_vehicles
+
+    return max(float(max(m.wheel_offset)) for m in build_vehicles(load_vehicle(TRUCK)))
+
+
 def case(bridge: dict, steps: int = 2000):
-    start = -16.0  # the truck's length behind the entry
-    distance = L - start + 16.0
+    start = -1.0
+    distance = L - start + _truck_length()  # until the last axle leaves the deck
     data = {
         "name": "bench",
         "bridge": bridge,

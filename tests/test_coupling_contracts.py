@@ -273,6 +273,6 @@ def test_the_registry_builds_a_beam_with_sensors_as_nodes():
     bridge = build_bridge(spec, sensors=[[7.77, 0.0], [30.0, 0.0]])  # off the deck: ignored
     assert np.any(bridge.node_x == 7.77)
     assert np.any(build_bridge(spec).node_x == 12.5)
-    with pytest.raises(ValueError, match="unknown bridge kind 'plate'"):
-        build_bridge(type("Spec", (), {"kind": "plate"})())
+    with pytest.raises(ValueError, match="unknown bridge kind 'truss'"):
+        build_bridge(type("Spec", (), {"kind": "truss"})())
     assert SS25["spans"] == [25.0]

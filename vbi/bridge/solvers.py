@@ -86,7 +86,7 @@ class BandedBridgeSolver:
     name = "banded"
     predicts_by_inverse = False
 
-    def __init__(self, Khat: sp.spmatrix, half_bandwidth: int):
+    def __init__(self, Khat: sp.spmatrix, half_bandwidth: int, hold_inverse: bool = True):
         ab = to_banded_upper(Khat, half_bandwidth)
         self.n = ab.shape[1]
         self.factorizations = 0
@@ -97,8 +97,31 @@ class BandedBridgeSolver:
             raise np.linalg.LinAlgError(f"effective bridge matrix not positive definite ({info})")
         self.factor = factor
         self.inverse = None
-        if self.n <= INVERSE_LIMIT:  # K̂⁻¹ from the same factor: no new factorisation
+        self._columns = np.zeros((self.n, 0), order="F")
+        self._column_of = np.full(self.n, -1, dtype=np.intp)
+        if hold_inverse and self.n <= INVERSE_LIMIT:  # K̂⁻¹ from the same factor
             self.inverse = self.solve(np.eye(self.n, order="F"))
+
+    def inverse_block(self, dofs: np.ndarray) -> np.ndarray:
+        """K̂⁻¹[dofs][:, dofs]: from the held inverse, else from K̂⁻¹'s columns at ``dofs``,
+        solved from the factor for the DOFs not asked for before and kept (one
+        multi-right-hand-side solve per call that brings new DOFs). A deck's wheels touch a
+        small part of its DOFs, so this costs a fraction of the whole inverse."""
+        dofs = np.asarray(dofs, dtype=np.intp)
+        if self.inverse is not None:
+            return self.inverse[np.ix_(dofs, dofs)]
+        new = np.unique(dofs[self._column_of[dofs] < 0])
+        if new.size:
+            used = int((self._column_of >= 0).sum())
+            if used + new.size > self._columns.shape[1]:  # grow by doubling
+                grown = np.zeros((self.n, max(2 * (used + new.size), 64)), order="F")
+                grown[:, :used] = self._columns[:, :used]
+                self._columns = grown
+            rhs = np.zeros((self.n, new.size), order="F")
+            rhs[new, np.arange(new.size)] = 1.0
+            self._column_of[new] = used + np.arange(new.size)
+            self._columns[:, used : used + new.size] = self.solve(rhs)
+        return self._columns[dofs][:, self._column_of[dofs]]
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """K̂⁻¹ rhs by the banded factor (rhs (n,) or (n, k))."""
@@ -147,7 +170,11 @@ def deck_solver(Khat: sp.spmatrix):
     """The measured rule of the deck kinds (plates, grillages): :func:`banded_or_dense` on
     K̂'s own half-bandwidth (the decks number their DOFs across the deck fastest). On a
     3,360-DOF plate one banded solve took 0.45 ms against 1.4–5 ms for SuperLU
-    (``scipy.sparse.linalg.splu``, MMD/COLAMD/natural orderings), so no sparse LU strategy."""
+    (``scipy.sparse.linalg.splu``, MMD/COLAMD/natural orderings), so no sparse LU strategy.
+    K̂⁻¹ is not held: the Lagrange kernel asks only for the columns at the DOFs the wheels
+    touch (:meth:`BandedBridgeSolver.inverse_block`)."""
     coo = sp.coo_matrix(Khat)
     kd = int(np.abs(coo.row - coo.col).max()) if coo.nnz else 0
-    return banded_or_dense(Khat, kd)
+    if Khat.shape[0] <= DENSE_LIMIT:
+        return DenseBridgeSolver(Khat)
+    return BandedBridgeSolver(Khat, kd, hold_inverse=False)

@@ -77,7 +77,8 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
 
     The wheel positions are prescribed, so the inverse of each step's small contact matrix
     S_k = diag(1/D) + b_k K̂⁻¹ B_kᵀ is known before the march. Its bridge part needs K̂_b⁻¹
-    only between the wheels' DOFs: gathered from K̂_b⁻¹ where it is held, else from one
+    only between the wheels' DOFs: gathered from K̂_b⁻¹ where it is held, or from its columns
+    at those DOFs where the solver offers them (``inverse_block``: a deck), else from one
     multi-right-hand-side banded solve per chunk. With a dense K̂_b⁻¹ the response of q to
     unit contact forces, [K̂_b⁻¹ N_kᵀ; −K̂_v⁻¹ Gᵀ], is returned too (rows gathered from K̂_b⁻¹);
     the banded loop instead solves once more per step.
@@ -102,9 +103,13 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
         response[:, :, nb:] = -Zg.T
         at = np.take_along_axis(response[:, :, :nb], D[:, None, :], axis=2)  # (m, j, i k)
         at = at.reshape(m, n_w, n_w, width).transpose(0, 2, 3, 1)  # (m, i, k, j) = Y_j[d_ik]
-    elif inv is not None:  # gathered from K̂⁻¹ between the DOFs the chunk's wheels touch
+    elif inv is not None or hasattr(solver, "inverse_block"):
+        # K̂⁻¹ between the DOFs the chunk's wheels touch: held, or its columns there
         touched, local = np.unique(D, return_inverse=True)
-        sub = inv[np.ix_(touched, touched)]  # small and in cache: a deck's K̂⁻¹ is not
+        if inv is not None:
+            sub = inv[np.ix_(touched, touched)]  # small and in cache: a deck's K̂⁻¹ is not
+        else:
+            sub = solver.inverse_block(touched)
         local = local.reshape(D.shape)
         block = sub.take(local[:, :, None] * touched.size + local[:, None, :])
         block = block.reshape(m, n_w, width, n_w, width)
