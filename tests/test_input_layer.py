@@ -61,10 +61,10 @@ def test_an_unknown_bridge_kind_names_the_key_and_the_known_kinds():
 
 def test_an_unknown_bridge_kind_in_a_case_is_at_bridge_kind(tmp_path, capsys):
     path = tmp_path / "case.yaml"
-    path.write_text(CASE.replace("bridge: ss-25m", "bridge: {kind: plate, spans: [10]}"))
+    path.write_text(CASE.replace("bridge: ss-25m", "bridge: {kind: truss, spans: [10]}"))
     assert main(["validate", str(path)]) == 1
     err = capsys.readouterr().err
-    assert f"{path}: bridge.kind: unknown bridge kind 'plate'; expected one of: beam, modal" in err
+    assert f"{path}: bridge.kind: unknown bridge kind 'truss'; expected one of: beam, modal" in err
 
 
 class ToySpec(Spec):
@@ -81,8 +81,8 @@ def test_a_new_bridge_kind_registers_in_one_place(monkeypatch):
     assert isinstance(spec, ToySpec) and spec.length == 12.0
     (message,) = problems("kind: toy\nlength: -1\n")
     assert message == "bridges/x.yaml: length: must be > 0 m, got -1.0 (line 2)"
-    (message,) = problems("kind: plate\n" + BEAM)
-    assert message.endswith("expected one of: beam, modal, toy (line 1)")
+    (message,) = problems("kind: truss\n" + BEAM)
+    assert message.endswith("expected one of: beam, modal, plate, grillage, toy (line 1)")
 
 
 def test_register_bridge_kind_adds_to_the_registry(monkeypatch):
