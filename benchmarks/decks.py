@@ -10,8 +10,10 @@ two-lane slab deck (a BFS plate, 4 DOFs per node) in lane 1 at 20 m/s, dt chosen
 2,000 steps over the crossing, Lagrange coupling (K̂ factored once: banded Cholesky, the
 deck rule of ``vbi.bridge.solvers.deck_solver``); the same deck reduced to its 40 lowest modes
 (``kind: modal``, diagonal K̂); and four-girder grillages. Reported: DOFs, the solver
-strategy, the time to prepare (models, contact history, factorisation) and to march, µs per
-step. Target: the 4,000-DOF plate crossing of 2,000 steps in under 10 s (prepare + march).
+strategy, the CPU time (``time.process_time``: the figure that a shared machine does not
+distort; the march runs on one BLAS thread) to prepare (models, contact history) and to march
+(factorisation included), µs per step, and the wall time. Target: the 4,000-DOF plate
+crossing of 2,000 steps in under 10 s (prepare + march).
 """
 
 from __future__ import annotations
@@ -81,26 +83,27 @@ def case(bridge: dict, steps: int = 2000):
 
 
 def run(label: str, bridge: dict) -> dict:
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     prep = prepare(case(bridge))
-    t1 = time.perf_counter()
+    c1 = time.process_time()
     res = march(prep.system, "lagrange")
-    t2 = time.perf_counter()
+    c2, t2 = time.process_time(), time.perf_counter()
     n_steps = len(res.t) - 1
     row = {
         "deck": label,
         "dofs": prep.bridge.ndof,
         "solver": res.stats.get("bridge_solver", "?"),
         "steps": n_steps,
-        "prepare_s": t1 - t0,
-        "march_s": t2 - t1,
-        "us_per_step": (t2 - t1) / n_steps * 1e6,
+        "prepare_s": c1 - c0,
+        "march_s": c2 - c1,
+        "us_per_step": (c2 - c1) / n_steps * 1e6,
+        "wall_s": t2 - t0,
         "factorizations": res.factorizations,
     }
     print(
         f"{row['deck']:<28} {row['dofs']:>6} {row['solver']:>9} {row['steps']:>6} "
         f"{row['prepare_s']:>9.2f} {row['march_s']:>8.2f} {row['us_per_step']:>10.0f} "
-        f"{row['factorizations']:>4}",
+        f"{row['factorizations']:>4} {row['wall_s']:>7.1f}",
         flush=True,
     )
     return row
@@ -112,7 +115,7 @@ def main() -> None:
     args = parser.parse_args()
     print(
         f"{'deck':<28} {'DOFs':>6} {'solver':>9} {'steps':>6} {'prepare s':>9} "
-        f"{'march s':>8} {'us/step':>10} {'fact':>4}"
+        f"{'march s':>8} {'us/step':>10} {'fact':>4} {'wall s':>7}"
     )
     sizes = [(10, 4), (20, 8)] if args.quick else [(10, 4), (20, 8), (30, 12), (40, 20), (50, 18)]
     rows = [run(f"plate {nx}x{ny}", plate(nx, ny)) for nx, ny in sizes]

@@ -166,3 +166,41 @@ def test_lanes_and_girders_are_checked_against_the_bridge():
                 output=SENSORS,
             )
         )
+
+
+def test_a_plate_deck_exports_its_surface_with_the_deflection_over_time(tmp_path):
+    from meshio.xdmf import TimeSeriesReader
+
+    from vbi.io.export import write_xdmf
+
+    plate = {
+        "kind": "plate",
+        "spans": [12.0],
+        "width": 8.0,
+        "supports": ["simple", "simple"],
+        "elements_per_span": 6,
+        "elements_across": 4,
+        "section": {"E": 3.0e10, "thickness": 0.5, "density": 2400.0},
+    }
+    case = make_case(
+        bridge=plate,
+        vehicles=[{"model": TRUCK, "speed": 20.0, "start": -1.0, "y": 1.0}],
+        solver={"dt": 5e-3},
+        output={"sensors": [{"name": "mid", "x": 6.0, "y": 1.0}]},
+    )
+    r = simulate(case)
+    xdmf, _ = write_xdmf(r, tmp_path / "deck.xdmf")
+    with TimeSeriesReader(xdmf) as reader:
+        points, cells = reader.read_points_cells()
+        # quads of the grid, with a grid line at the sensor's y
+        assert cells[0].type == "quad" and cells[0].data.shape == (6 * 5, 4)
+        assert points[:, 1].min() == -4.0 and points[:, 1].max() == 4.0
+        k = reader.num_steps // 2
+        _, data, _ = reader.read_data(k)
+        np.testing.assert_array_equal(data["deflection"], r.node_deflection[k])
+    # the sensor at a grid node reads the exported node's deflection
+    node = np.flatnonzero((points[:, 0] == 6.0) & (points[:, 1] == 1.0))
+    assert node.size == 1
+    np.testing.assert_allclose(
+        r.sensor("mid").deflection[k], r.node_deflection[k][node[0]], rtol=1e-12
+    )
