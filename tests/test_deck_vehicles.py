@@ -168,7 +168,7 @@ def test_lanes_and_girders_are_checked_against_the_bridge():
         )
 
 
-def test_a_plate_deck_exports_its_surface_with_the_deflection_over_time(tmp_path):
+def test_a_plate_deck_exports_its_surface_and_plots_its_deflection_map(tmp_path):
     from meshio.xdmf import TimeSeriesReader
 
     from vbi.io.export import write_xdmf
@@ -204,3 +204,12 @@ def test_a_plate_deck_exports_its_surface_with_the_deflection_over_time(tmp_path
     np.testing.assert_allclose(
         r.sensor("mid").deflection[k], r.node_deflection[k][node[0]], rtol=1e-12
     )
+    # vbi plot's deck map: at the output time of the largest deflection anywhere on the deck
+    pytest.importorskip("matplotlib")
+    from vbi.plots.crossing import draw
+
+    fig = draw(r, "deck")
+    w = np.asarray(r.node_deflection)
+    k_peak = int(np.unravel_index(np.argmax(np.abs(w)), w.shape)[0])
+    assert f"t = {r.t_out[k_peak]:.3f} s" in fig.texts[0].get_text()
+    assert len(fig.axes) == 2  # the map and its colour bar

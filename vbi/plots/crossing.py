@@ -28,6 +28,8 @@ FIGURES: dict[str, str] = {
     "envelope": "envelopes of deflection, moment and shear along the bridge, dynamic and static",
     "road": "road profile under the wheels",
     "vehicle": "vehicle body accelerations against time",
+    "deck": "the bridge's deflection at the time of its extreme: a map over a deck (plan), "
+    "the deflected line of a beam",
 }
 
 #: A wheel (unsprung) DOF of the general vehicle: y_1, y_2L, y_3R, ...
@@ -238,6 +240,39 @@ def draw_vehicle(r: Results, fig, axes) -> None:
             ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
 
 
+def draw_deck(r: Results, fig, axes) -> None:
+    """The bridge's deflection (mm) at the output time of its largest deflection anywhere: a
+    map over a deck's surface cells (plan view), the deflected line of a beam."""
+    ax = axes[0]
+    w = np.asarray(r.node_deflection, float)
+    if w.size == 0:
+        _title(fig, r, "deflection at the time of the extreme")
+        ax.text(0.5, 0.5, "no bridge history in this file", ha="center", va="center",
+                transform=ax.transAxes, color="0.4")  # fmt: skip
+        return
+    flat = int(np.argmax(np.abs(w)))
+    k, peak = int(np.unravel_index(flat, w.shape)[0]), float(w.flat[flat])
+    title = f"deflection at t = {r.t_out[k]:.3f} s (largest {1e3 * peak:.3g} mm)"
+    cells = [np.asarray(c) for kind, c in (r.mesh_cells or ()) if kind == "quad"]
+    p = np.asarray(r.mesh_points, float)
+    if not cells:  # a line model: the deflected line
+        order = np.argsort(p[:, 0])
+        ax.plot(p[order, 0], 1e3 * w[k][order], color="C0")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("deflection [mm], up")
+        _title(fig, r, title)
+        return
+    ax.grid(False)
+    quads = np.concatenate(cells)
+    triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    shade = ax.tripcolor(p[:, 0], p[:, 1], triangles, 1e3 * w[k], shading="gouraud")
+    fig.colorbar(shade, ax=ax, label="deflection [mm], up")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m], left")
+    _title(fig, r, "deck " + title)
+
+
 #: Figure name -> (number of stacked axes, whether they share x, drawing function).
 _DRAW: dict[str, tuple[int, bool, Callable[..., None]]] = {
     "deflection": (2, False, draw_deflection),
@@ -246,6 +281,7 @@ _DRAW: dict[str, tuple[int, bool, Callable[..., None]]] = {
     "envelope": (3, True, draw_envelope),
     "road": (1, False, draw_road),
     "vehicle": (2, True, draw_vehicle),
+    "deck": (1, False, draw_deck),
 }
 
 
