@@ -213,3 +213,37 @@ def test_a_plate_deck_exports_its_surface_and_plots_its_deflection_map(tmp_path)
     k_peak = int(np.unravel_index(np.argmax(np.abs(w)), w.shape)[0])
     assert f"t = {r.t_out[k_peak]:.3f} s" in fig.texts[0].get_text()
     assert len(fig.axes) == 2  # the map and its colour bar
+
+
+def test_a_2d_truck_shared_over_two_tracks_halves_each_wheel():
+    """On a beam (which ignores y) the shared truck is the truck; on the deck its halves sit
+    at ±track/2, mirror girders alike when centred."""
+    truck = {"model": "2-axle-rigid", "speed": 20.0, "start": -1.0}
+    beam = {
+        "spans": [L],
+        "supports": ["pinned", "pinned"],
+        "elements_per_span": 10,
+        "section": {"E": E, "I": 1.6, "mass_per_length": 24000.0},
+    }
+    out = {"sensors": [{"name": "mid", "x": L / 2}]}
+    one = simulate(make_case(bridge=beam, vehicles=[truck], solver={"dt": 4e-3}, output=out))
+    two = simulate(
+        make_case(bridge=beam, vehicles=[dict(truck, tracks=1.8)], solver={"dt": 4e-3}, output=out)
+    )
+    assert rel(two.sensor("mid").deflection, one.sensor("mid").deflection) < 1e-9
+    pairs = two.contact_force[:, 0::2] + two.contact_force[:, 1::2]
+    assert rel(pairs, one.contact_force) < 1e-9
+    assert rel(two.contact_force[:, 0::2], two.contact_force[:, 1::2]) < 1e-12
+    on_deck = make_case(
+        bridge=deck(), vehicles=[dict(truck, tracks=1.8)], solver={"dt": 4e-3}, output=SENSORS
+    )
+    from vbi.prepare import plan
+
+    lateral = np.concatenate(plan(on_deck).lateral)  # left, right of each axle
+    np.testing.assert_allclose(lateral, [0.9, -0.9, 0.9, -0.9])
+    r = simulate(on_deck)
+    assert rel(r.sensor("g1").deflection, r.sensor("g4").deflection) < 1e-9
+    from vbi.errors import InputError
+
+    with pytest.raises(InputError, match="own wheel tracks"):
+        prepare(make_case(bridge=deck(), vehicles=[dict(truck, model=TRUCK, tracks=1.8)]))

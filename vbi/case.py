@@ -130,7 +130,9 @@ class VehicleEntrySpec(Spec):
     """A vehicle in the event, as written in the case (its model still a reference).
 
     ``lane`` (a lane of the bridge file, from 1) or ``y`` (m, positive left) puts the
-    vehicle's centre line across a deck (default: y = 0); a beam ignores it.
+    vehicle's centre line across a deck (default: y = 0); a beam ignores it. ``tracks`` (m)
+    shares each wheel of a 2D vehicle over two wheel tracks that far apart, half the tyre on
+    each (default: the wheel on the centre line).
     """
 
     model: str | dict[str, Any]
@@ -140,6 +142,7 @@ class VehicleEntrySpec(Spec):
     acceleration: Finite("m/s^2") = 0.0
     lane: PositiveInt | None = None
     y: Finite("m") | None = None
+    tracks: Positive("m") | None = None
 
     @model_validator(mode="after")
     def _one_position(self):
@@ -173,6 +176,7 @@ class CaseVehicle:
     source: str  # where the model came from (library name, path, or "inline")
     lane: int | None = None  # a lane of the bridge (from 1), or
     y: float | None = None  # the centre line's lateral position (m, positive left)
+    tracks: float | None = None  # a 2D vehicle's wheels shared over two tracks (m apart)
 
 
 @dataclass(frozen=True)
@@ -344,6 +348,7 @@ def case_from_document(
                     source,
                     entry.lane,
                     entry.y,
+                    entry.tracks,
                 )
             )
         except InputError as exc:

@@ -306,9 +306,16 @@ def _vehicles(case: Case, length: float, warnings: list[str]):
     """Vehicle models (towed trailers expanded), their case entries and motions."""
     from vbi.vehicle import build_vehicles
 
+    from vbi.vehicle.tracks import on_two_tracks
+
     models, entry_of, motions = [], [], []
     for i, entry in enumerate(case.vehicles):
         for model in build_vehicles(entry.spec):
+            if entry.tracks is not None:
+                try:
+                    model = on_two_tracks(model, entry.tracks)
+                except ValueError as exc:
+                    raise case.document.error(("vehicles", i, "tracks"), str(exc)) from None
             start = entry.start - entry.direction * float(model.offset)
             motion = Motion(start, entry.speed, entry.direction, entry.acceleration)
             last = _last_offset(model)
