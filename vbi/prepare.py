@@ -305,7 +305,6 @@ def _check_exit(case: Case, i: int, motion: Motion, last_offset: float, length: 
 def _vehicles(case: Case, length: float, warnings: list[str]):
     """Vehicle models (towed trailers expanded), their case entries and motions."""
     from vbi.vehicle import build_vehicles
-
     from vbi.vehicle.tracks import on_two_tracks
 
     models, entry_of, motions = [], [], []
