@@ -425,7 +425,10 @@ def grillage_problems(spec) -> list[tuple[tuple, str]]:
 
         coo = K.tocoo()
         kd = int(np.abs(coo.row - coo.col).max()) if coo.nnz else 0
-        cholesky_banded(to_banded_upper(K, kd))
+        factor = cholesky_banded(to_banded_upper(K, kd))
+        pivots = factor[-1] ** 2  # a mechanism leaves a round-off pivot
+        if pivots.min() < 1e-10 * K.diagonal().max():
+            raise np.linalg.LinAlgError("singular")
     except np.linalg.LinAlgError:
         return [
             (

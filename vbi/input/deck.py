@@ -30,11 +30,11 @@ def check_lanes(lanes: tuple[Lane, ...], y_min: float, y_max: float) -> tuple[La
         lo, hi = lane.centre - lane.width / 2, lane.centre + lane.width / 2
         if lo < y_min - 1e-9 or hi > y_max + 1e-9:
             raise bad(
-                "lane {n} spans y in [{lo:g}, {hi:g}] m, off the deck [{y_min:g}, {y_max:g}] m",
+                "lane {n} spans y in [{lo}, {hi}] m, off the deck [{y_min}, {y_max}] m",
                 n=i + 1,
-                lo=lo,
-                hi=hi,
-                y_min=y_min,
-                y_max=y_max,
+                lo=f"{lo:g}",
+                hi=f"{hi:g}",
+                y_min=f"{y_min:g}",
+                y_max=f"{y_max:g}",
             )
     return lanes

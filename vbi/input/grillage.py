@@ -27,9 +27,9 @@ twist on it). Skew is not modelled: every transverse member is square to the gir
 from __future__ import annotations
 
 import itertools
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Field, field_validator, model_validator
+from pydantic import BeforeValidator, Discriminator, Field, Tag, field_validator, model_validator
 
 from vbi.input.bridge import DampingInput
 from vbi.input.deck import Lane, check_lanes
@@ -81,6 +81,20 @@ class Deck(Spec):
     y_max: Finite("m")
 
 
+def _end_kind(value: Any) -> str:
+    return "per-girder" if isinstance(value, list | tuple) else "every-girder"
+
+
+#: The support of every girder at a span end, or a list of one per girder.
+EndSupports = Annotated[
+    Union[  # noqa: UP007 (a discriminated union needs the explicit form)
+        Annotated[Support, Tag("every-girder")],
+        Annotated[tuple[Support, ...], Tag("per-girder")],
+    ],
+    Discriminator(_end_kind),
+]
+
+
 def _spans(value: Any) -> Any:
     if isinstance(value, list | tuple) and not value:
         raise bad("expected at least one span length (m), got an empty list")
@@ -95,7 +109,7 @@ class GrillageSpec(Spec):
     description: str = ""
     source: str = ""
     spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
-    supports: tuple[Support | tuple[Support, ...], ...]
+    supports: tuple[EndSupports, ...]
     elements_per_span: PositiveInt = 16
     girders: Annotated[tuple[GirderSpec, ...], Field(min_length=1)]
     slab: SlabStrip | None = None
@@ -159,9 +173,9 @@ class GrillageSpec(Spec):
             for x in self.diaphragms.stations:
                 if not -1e-9 <= x <= self.length + 1e-9:
                     raise bad(
-                        "diaphragms: station {x:g} m lies off the deck [0, {L:g}] m",
-                        x=x,
-                        L=self.length,
+                        "diaphragms: station {x} m lies off the deck [0, {L}] m",
+                        x=f"{x:g}",
+                        L=f"{self.length:g}",
                     )
         if n_g > 1 and self.slab is None and self.diaphragms is None:
             raise bad("girders need transverse members: give slab and/or diaphragms")
