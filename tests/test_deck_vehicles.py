@@ -247,3 +247,34 @@ def test_a_2d_truck_shared_over_two_tracks_halves_each_wheel():
 
     with pytest.raises(InputError, match="own wheel tracks"):
         prepare(make_case(bridge=deck(), vehicles=[dict(truck, model=TRUCK, tracks=1.8)]))
+
+
+def test_a_deck_reduced_to_all_its_modes_is_the_deck():
+    """kind: modal of a plate with every mode kept marches as the plate (a change of basis)."""
+    plate = {
+        "kind": "plate",
+        "spans": [10.0],
+        "width": 6.0,
+        "supports": ["simple", "simple"],
+        "elements_per_span": 4,
+        "elements_across": 2,
+        "section": {"E": 3.0e10, "thickness": 0.4, "density": 2400.0},
+        "lanes": [{"centre": -1.5, "width": 3.0}],
+    }
+    from vbi.bridge.plate import build_plate
+    from vbi.input.plate import PlateSpec
+
+    ndof = build_plate(PlateSpec(**plate), [[5.0, -1.5]]).ndof
+    runs = []
+    for bridge in (plate, {"kind": "modal", "of": plate, "modes": ndof}):
+        case = make_case(
+            bridge=bridge,
+            vehicles=[{"model": TRUCK, "speed": 20.0, "start": -1.0, "lane": 1}],
+            solver={"dt": 4e-3},
+            output={"sensors": [{"name": "s", "x": 5.0, "y": -1.5}]},
+        )
+        runs.append(simulate(case))
+    full, modal = runs
+    assert rel(modal.sensor("s").deflection, full.sensor("s").deflection) < 1e-8
+    assert rel(modal.sensor("s").m_x, full.sensor("s").m_x) < 1e-8
+    assert rel(modal.contact_force, full.contact_force) < 1e-9

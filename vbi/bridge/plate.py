@@ -120,7 +120,7 @@ class PlateBridge:
 
     def _names(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
         if "names" not in self._cache:
-            nx, ny = self.line_x.nodes.size, self.line_y.nodes.size
+            ny = self.line_y.nodes.size
             kinds = (("w", "m"), ("theta_y", "rad"), ("theta_x", "rad"), ("twist", "1/m"))
             names, units = [], []
             full = np.flatnonzero(self.dof_index >= 0)
@@ -130,7 +130,6 @@ class PlateBridge:
                 kind = kinds[(a % 2) + 2 * (b % 2)]
                 names.append(f"{kind[0]}_{a // 2}_{b // 2}")
                 units.append(kind[1])
-            assert len(names) == self.ndof and nx > 0
             self._cache["names"] = (tuple(names), tuple(units))
         return self._cache["names"]
 
