@@ -156,7 +156,10 @@ def test_chunked_reducer_equals_the_reduction_of_whole_marches(histories, every)
     for b, r in enumerate(full):
         light = reducer.results(b, MarchRecord("lagrange", 2, info={"lockstep": 3}), 0.0)
         for name in ("mid", "q"):  # the same march and operators: equal to the last bit
+            assert light.sensor(name).histories.keys() == r.sensor(name).histories.keys()
             for key, *_ in COLUMNS:
+                if key not in r.sensor(name).histories:
+                    continue  # not offered by the beam (plate moments)
                 np.testing.assert_array_equal(
                     getattr(light.sensor(name), key), getattr(r.sensor(name), key)
                 )

@@ -466,7 +466,8 @@ def _write_sensor_history(group: h5py.Group, index: int, h: dict) -> None:
     label = string_dataset(g, "sensor", h["name"], scale="sensor")
     dataset(g, "x", h["x"], "m", dims=(label,), description="sensor positions")
     for key, units, positive, text in SENSOR_QUANTITIES:
-        dataset(g, key, h[key], units, dims=(time, label), description=text, positive=positive)
+        if key in h:  # the quantities the bridge offers
+            dataset(g, key, h[key], units, dims=(time, label), description=text, positive=positive)
     wheel = string_dataset(g, "wheel", h["wheel"], scale="wheel")
     dataset(
         g,
@@ -519,7 +520,8 @@ def _read_history(g: h5py.Group) -> dict:
         "wheel": list(g["wheel"].asstr()[()]),
     }
     for key, *_ in SENSOR_QUANTITIES:
-        h[key] = g[key][()]
+        if key in g:  # the quantities the run's bridge offered
+            h[key] = g[key][()]
     return h
 
 

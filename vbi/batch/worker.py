@@ -121,8 +121,9 @@ def _sensor_histories(results) -> dict:
         "contact_force": results.contact_force,
         "wheel": [w.label for w in results.wheels],
     }
-    for key, *_ in SENSOR_QUANTITIES:
-        out[key] = np.stack([s.histories[key] for s in results.sensors], axis=1)
+    for key, *_ in SENSOR_QUANTITIES:  # those the bridge offers (a beam: no plate moments)
+        if results.sensors and all(key in s.histories for s in results.sensors):
+            out[key] = np.stack([s.histories[key] for s in results.sensors], axis=1)
     return out
 
 
