@@ -18,12 +18,13 @@ from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 
-from vbi.batch.executors import check_scheduler, open_pool
+from vbi.batch.executors import TLSFiles, check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
-from vbi.batch.store import StudyStore
+from vbi.batch.store import StudyStore, stale_files
 from vbi.batch.study import Choice, Study
 from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, run_batch
 from vbi.errors import InputError, Problem
+from vbi.io.lock import output_lock
 
 __all__ = ["StudyReport", "run_study"]
 
@@ -51,6 +52,11 @@ class StudyReport:
         Why batches were lost (worker failures).
     wall_s : float
     workers : str
+    error : str
+        Why the batch stopped before its end (a full disk, a write error); empty if it did
+        not. The runs completed before are kept (``--resume`` completes the study).
+    notes : tuple of str
+        Temporary files of other writers found beside the output and kept.
     """
 
     path: Path
@@ -63,10 +69,14 @@ class StudyReport:
     lost: tuple[str, ...]
     wall_s: float
     workers: str
+    error: str = ""
+    notes: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
-        return self.failed == 0 and self.not_computed == 0 and not self.interrupted
+        return (
+            self.failed == 0 and self.not_computed == 0 and not self.interrupted and not self.error
+        )
 
 
 def _numeric(study: Study) -> dict[str, bool]:
@@ -155,6 +165,7 @@ def run_study(
     overwrite: bool = False,
     progress: Callable[[int, int], None] | None = None,
     on_start: Callable[[int, int, str], None] | None = None,
+    tls: TLSFiles | None = None,
 ) -> StudyReport:
     """Run (or complete, with ``resume``) ``study`` into the study file ``out``.
 
@@ -163,7 +174,9 @@ def run_study(
     jobs : int, optional
         Workers (default: all cores; ignored for ``dask://``).
     scheduler : str
-        ``local``, ``dask-local`` or ``dask://HOST:PORT``.
+        ``local``, ``dask-local``, ``dask://HOST:PORT`` or ``dask+tls://HOST:PORT``.
+    tls : TLSFiles, optional
+        CA, certificate and key for ``dask+tls://``.
     keep : str, optional
         ``summary`` (default), ``sensors`` or ``histories``; on resume, the file's.
     batch_size : int, optional
@@ -176,17 +189,34 @@ def run_study(
         ``on_start(pending, already_done, workers)`` once the pool is up.
     """
     out = Path(out)
+    check_scheduler(scheduler, jobs, tls)  # before the file is created: a typo costs nothing
+    with output_lock(out):  # one writer per study file
+        notes = tuple(stale_files(out))
+        return _run_locked(study, out, dict(locals()), notes)
+
+
+def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) -> StudyReport:
+    """:func:`run_study` once the output's lock is held (``options``: its arguments)."""
+    jobs, scheduler, tls = options["jobs"], options["scheduler"], options["tls"]
+    resume, keep, overwrite = options["resume"], options["keep"], options["overwrite"]
+    batch_size, lockstep = options["batch_size"], options["lockstep"]
+    progress, on_start = options["progress"], options["on_start"]
     start = time.perf_counter()
-    check_scheduler(scheduler, jobs)  # before the file is created: a typo costs nothing
-    store = _open_store(study, out, resume, keep, overwrite)
+    try:
+        store = _open_store(study, out, resume, keep, overwrite)
+    except OSError as exc:
+        raise InputError(
+            Problem(str(out), (), f"cannot write the study file: {exc.strerror or exc}")
+        ) from None
     before = len(store.done)
     computed = failed = 0
     lost: list[str] = []
     interrupted = False
     description = ""
+    error = ""
     try:
         pending = [i for i in range(study.n_runs) if i not in store.done]
-        with open_pool(scheduler, jobs) as pool:
+        with open_pool(scheduler, jobs, tls) as pool:
             description = pool.description
             size = batch_size or max(
                 1, min(MAX_GROUP, math.ceil(len(pending) / (4 * pool.workers)))
@@ -197,9 +227,15 @@ def run_study(
 
             def record(outcomes: list[Outcome]) -> None:
                 nonlocal computed, failed
-                store.append(
-                    outcomes, {o.index: study.values(o.index, store.entropy) for o in outcomes}
-                )
+                try:
+                    store.append(
+                        outcomes, {o.index: study.values(o.index, store.entropy) for o in outcomes}
+                    )
+                except OSError:  # a full disk: runs already journalled count as computed
+                    kept = [o for o in outcomes if o.index in store.journalled]
+                    computed += len(kept)
+                    failed += sum(not o.ok for o in kept)
+                    raise
                 bad = sum(not o.ok for o in outcomes)
                 computed += len(outcomes)
                 failed += bad
@@ -239,6 +275,8 @@ def run_study(
                 fill()
     except KeyboardInterrupt:
         interrupted = True
+    except OSError as exc:  # the store could not write (a full disk): the journal has the rest
+        error = f"{exc.filename or out}: cannot write: {exc.strerror or exc}"
     finally:
         store.close()
     return StudyReport(
@@ -252,4 +290,6 @@ def run_study(
         tuple(dict.fromkeys(lost)),
         time.perf_counter() - start,
         description,
+        error,
+        notes,
     )

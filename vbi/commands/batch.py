@@ -24,9 +24,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         default="local",
         metavar="WHERE",
-        help="local (default: a process pool), dask://HOST:PORT (a Dask scheduler) or "
-        "dask-local (a Dask LocalCluster of N workers)",
+        help="local (default: a process pool), dask://HOST:PORT (a Dask scheduler, plain "
+        "TCP), dask+tls://HOST:PORT (over TLS) or dask-local (a Dask LocalCluster of N "
+        "workers). A Dask scheduler must be trusted: Dask unpickles what it sends",
     )
+    p.add_argument("--tls-ca-file", metavar="CA.pem", help="CA of a dask+tls:// scheduler")
+    p.add_argument("--tls-cert", metavar="CERT.pem", help="client certificate (dask+tls://)")
+    p.add_argument("--tls-key", metavar="KEY.pem", help="client key (dask+tls://)")
     p.add_argument("--resume", action="store_true", help="compute only the runs OUT.h5 lacks")
     p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument(
@@ -107,6 +111,7 @@ def _print_failures(failures: list[tuple[int, str]]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import daf_statistics, load_study, read_table, run_study
+    from vbi.batch.executors import TLSFiles
 
     study = load_study(args.study)
     bar = _Bar(args.progress)
@@ -123,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=bar.update,
             on_start=bar.start,
+            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
         )
     finally:
         bar.close()
@@ -143,6 +149,7 @@ def run(args: argparse.Namespace) -> int:
         "statistics": stats,
         "failures": [{"index": i, "error": e} for i, e in failures],
         "lost": list(report.lost),
+        "error": report.error or None,
     }
     if args.json:
         print_json(summary)
@@ -171,8 +178,12 @@ def run(args: argparse.Namespace) -> int:
         if failures:
             _print_failures(failures)
         print(f"\nresults: {report.path}")
+    for note in report.notes:
+        print(f"warning: {note}", file=sys.stderr)
     for reason in report.lost:
         print(f"error: runs lost with a worker: {reason}", file=sys.stderr)
+    if report.error:
+        print(f"error: {report.error}", file=sys.stderr)
     if report.interrupted or report.not_computed:
         print(
             f"error: {report.not_computed} runs not computed"
@@ -182,4 +193,4 @@ def run(args: argparse.Namespace) -> int:
         )
     if report.interrupted:
         return 130
-    return 0 if not failures and not report.not_computed else 1
+    return 0 if not failures and not report.not_computed and not report.error else 1
