@@ -11,6 +11,7 @@ output::
         start: -10.0                # x of the front axle at t = 0 [m]
         direction: 1                # +1 toward +x, -1 toward -x
         acceleration: 0.0           # m/s², uniform from t = 0
+        lane: 1                     # on a deck: the bridge file's lane 1, or y: 1.75 (m)
     road: {profile: smooth}         # see vbi.road
     gravity: 9.81                   # m/s²
     solver: {coupling: lagrange, dt: 0.001, newmark: average-acceleration,
@@ -158,7 +159,9 @@ class SensorSpec(Spec):
     """A point of the bridge where responses are recorded.
 
     ``fibre_z`` (m, up from the neutral axis; the soffit is negative) adds the bending strain
-    −z M/EI there (tension positive). The reaction is recorded at sensors on a support.
+    −z M/EI there (tension positive). The reaction is recorded at sensors on a support. On a
+    deck ``y`` (m, positive left; default 0) places the sensor across it, or ``girder`` (from
+    1) on a grillage's girder line.
 
     Attributes
     ----------
@@ -168,11 +171,23 @@ class SensorSpec(Spec):
         Position along the bridge from its left end (m).
     fibre_z : float
         Height of a fibre above the neutral axis (m) whose bending strain is recorded.
+    y : float or None
+        Position across a deck (m, positive left); None: 0.
+    girder : int or None
+        On a grillage: the girder line (from 1) the sensor is on.
     """
 
     name: Annotated[str, Field(min_length=1)]
     x: Finite("m")
+    y: Finite("m") | None = None
+    girder: PositiveInt | None = None
     fibre_z: Finite("m") | None = None
+
+    @model_validator(mode="after")
+    def _one_lateral(self):
+        if self.y is not None and self.girder is not None:
+            raise bad("give either y (m) or girder (a girder number), not both")
+        return self
 
 
 class OutputSpec(Spec):
@@ -199,6 +214,11 @@ class OutputSpec(Spec):
 class VehicleEntrySpec(Spec):
     """A vehicle in the event, as written in the case (its model still a reference).
 
+    ``lane`` (a lane of the bridge file, from 1) or ``y`` (m, positive left) puts the
+    vehicle's centre line across a deck (default: y = 0); a beam ignores it. ``tracks`` (m)
+    shares each wheel of a 2D vehicle over two wheel tracks that far apart, half the tyre on
+    each (default: the wheel on the centre line).
+
     Attributes
     ----------
     model : str or mapping
@@ -211,6 +231,12 @@ class VehicleEntrySpec(Spec):
         1 toward +x, -1 toward -x.
     acceleration : float
         Uniform acceleration (m/s^2); the vehicle must not stop on the bridge.
+    lane : int or None
+        A lane of the bridge file (from 1) for the vehicle's centre line.
+    y : float or None
+        The centre line's position across a deck (m, positive left).
+    tracks : float or None
+        A 2D vehicle's wheel tracks this far apart (m), half the tyre on each.
     """
 
     model: str | dict[str, Any]
@@ -218,6 +244,15 @@ class VehicleEntrySpec(Spec):
     start: Finite("m")
     direction: Literal[1, -1] = 1
     acceleration: Finite("m/s^2") = 0.0
+    lane: PositiveInt | None = None
+    y: Finite("m") | None = None
+    tracks: Positive("m") | None = None
+
+    @model_validator(mode="after")
+    def _one_position(self):
+        if self.lane is not None and self.y is not None:
+            raise bad("give either lane (a lane number of the bridge) or y (m), not both")
+        return self
 
 
 class CaseFileSpec(Spec):
@@ -263,6 +298,9 @@ class CaseVehicle:
     direction: int
     acceleration: float
     source: str  # where the model came from (library name, path, or "inline")
+    lane: int | None = None  # a lane of the bridge (from 1), or
+    y: float | None = None  # the centre line's lateral position (m, positive left)
+    tracks: float | None = None  # a 2D vehicle's wheels shared over two tracks (m apart)
 
 
 @dataclass(frozen=True)
@@ -433,7 +471,15 @@ def case_from_document(
             spec, source = vehicle_spec(doc, i, entry.model)
             vehicles.append(
                 CaseVehicle(
-                    spec, entry.speed, entry.start, entry.direction, entry.acceleration, source
+                    spec,
+                    entry.speed,
+                    entry.start,
+                    entry.direction,
+                    entry.acceleration,
+                    source,
+                    entry.lane,
+                    entry.y,
+                    entry.tracks,
                 )
             )
         except InputError as exc:

@@ -148,6 +148,10 @@ class Plan:
     tracks : tuple of ndarray of int
         Per vehicle, the road track under each wheel.
     warnings : tuple of str
+    lateral : tuple of ndarray
+        Per vehicle, each wheel's lateral position y on the deck (m, positive left): the
+        vehicle's centre line (``lane`` or ``y`` of its case entry) plus the wheel's side,
+        mirrored for vehicles driving toward −x.
     """
 
     case: Case
@@ -162,6 +166,7 @@ class Plan:
     t: np.ndarray
     tracks: tuple
     warnings: tuple[str, ...]
+    lateral: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -233,14 +238,43 @@ def solver_problems(doc: Document) -> list[Problem]:
     return problems
 
 
-def _sensors(case: Case, bridge: Bridge) -> list[tuple[str, float]]:
-    """The case's sensors (name, x), each on the deck, or the bridge model's defaults."""
+def _sensor_point(case: Case, j: int) -> tuple[float, float]:
+    """(x, y) in m of sensor ``j``: its y, its girder's line (a grillage), or y = 0."""
+    s = case.output.sensors[j]
+    if s.girder is None:
+        return float(s.x), float(s.y or 0.0)
+    girders = getattr(case.bridge, "girders", None)
+    if not girders:
+        raise case.document.error(
+            ("output", "sensors", j, "girder"),
+            "the bridge has no girders (only a grillage has); give y (m) instead",
+        )
+    if s.girder > len(girders):
+        raise case.document.error(
+            ("output", "sensors", j, "girder"),
+            f"the bridge has {len(girders)} girders (1..{len(girders)}), got {s.girder}",
+        )
+    return float(s.x), float(girders[s.girder - 1].y)
+
+
+def _sensor_points(case: Case) -> list[tuple[float, float]] | None:
+    given = case.output.sensors
+    return None if given is None else [_sensor_point(case, j) for j in range(len(given))]
+
+
+def _sensors(case: Case, bridge: Bridge) -> list:
+    """The case's sensors (name, x) — (name, (x, y)) off a deck's axis — each on the deck,
+    or the bridge model's defaults."""
     if case.output.sensors is None:
-        return [(name, float(x)) for name, (x, _) in bridge.default_sensors()]
+        return [
+            (name, float(x) if y == 0 else (float(x), float(y)))
+            for name, (x, y) in bridge.default_sensors()
+        ]
     doc = case.document
     extent = bridge.extent
     given = case.output.sensors
-    on = bridge.on_deck(np.array([[s.x, 0.0] for s in given], float).reshape(-1, 2))
+    points = np.array(_sensor_points(case), float).reshape(-1, 2)
+    on = bridge.on_deck(points)
     sensors, names = [], set()
     for j, (s, ok) in enumerate(zip(given, on, strict=True)):
         if not ok:
@@ -248,10 +282,16 @@ def _sensors(case: Case, bridge: Bridge) -> list[tuple[str, float]]:
                 ("output", "sensors", j, "x"),
                 f"must be on the bridge, in [{extent.x_min:g}, {extent.x_max:g}] m, got {s.x:g}",
             )
+        y = points[j, 1]
+        if s.y is not None and not extent.y_min - 1e-9 <= y <= extent.y_max + 1e-9:
+            raise doc.error(
+                ("output", "sensors", j, "y"),
+                f"must be on the deck, in [{extent.y_min:g}, {extent.y_max:g}] m, got {y:g}",
+            )
         if s.name in names:
             raise doc.error(("output", "sensors", j, "name"), f"duplicate sensor name {s.name!r}")
         names.add(s.name)
-        sensors.append((s.name, float(s.x)))
+        sensors.append((s.name, float(s.x) if y == 0 else (float(s.x), float(y))))
     return sensors
 
 
@@ -314,10 +354,16 @@ def _check_exit(case: Case, i: int, motion: Motion, last_offset: float, length: 
 def _vehicles(case: Case, length: float, warnings: list[str]):
     """Vehicle models (towed trailers expanded), their case entries and motions."""
     from vbi.vehicle import build_vehicles
+    from vbi.vehicle.tracks import on_two_tracks
 
     models, entry_of, motions = [], [], []
     for i, entry in enumerate(case.vehicles):
         for model in build_vehicles(entry.spec):
+            if entry.tracks is not None:
+                try:
+                    model = on_two_tracks(model, entry.tracks)
+                except ValueError as exc:
+                    raise case.document.error(("vehicles", i, "tracks"), str(exc)) from None
             start = entry.start - entry.direction * float(model.offset)
             motion = Motion(start, entry.speed, entry.direction, entry.acceleration)
             last = _last_offset(model)
@@ -337,6 +383,36 @@ def _vehicles(case: Case, length: float, warnings: list[str]):
                 "harsher than road vehicles brake or accelerate"
             )
     return models, entry_of, motions
+
+
+def _centre_line(case: Case, i: int, bridge: Bridge) -> float:
+    """The lateral position (m) of vehicle ``i``'s centre line: its ``y``, its lane's centre
+    (the bridge file's ``lanes``; a modal bridge's ``of``), or 0."""
+    entry = case.vehicles[i]
+    if entry.y is not None:
+        return float(entry.y)
+    if entry.lane is None:
+        return 0.0
+    spec = case.bridge  # a deck's lanes, or those of the deck a modal bridge reduces
+    lanes = tuple(getattr(spec, "lanes", ()) or getattr(getattr(spec, "of", None), "lanes", ()))
+    if entry.lane > len(lanes):
+        have = f"defines {len(lanes)} lane(s)" if lanes else "defines no lanes"
+        raise case.document.error(
+            ("vehicles", i, "lane"),
+            f"bridge {bridge.name!r} {have}; give a lane in 1..{len(lanes)} or y (m)"
+            if lanes
+            else f"bridge {bridge.name!r} {have}; give y (m) instead",
+        )
+    return float(lanes[entry.lane - 1].centre)
+
+
+def _lateral(case: Case, bridge: Bridge, models, entry_of, motions) -> tuple:
+    """Per vehicle, each wheel's y on the deck (m): centre line + side (mirrored for −x)."""
+    out = []
+    for model, i, motion in zip(models, entry_of, motions, strict=True):
+        side = np.broadcast_to(np.asarray(model.wheel_lateral, float), (model.n_wheels,))
+        out.append(_centre_line(case, i, bridge) + motion.direction * side)
+    return tuple(out)
 
 
 def _last_offset(model) -> float:
@@ -437,8 +513,7 @@ def plan(case: Case, *, seed=None) -> Plan:
     _check_solver(case)
     doc = case.document
     warnings: list[str] = []
-    given = case.output.sensors
-    bridge = build_bridge(case.bridge, None if given is None else [s.x for s in given])
+    bridge = build_bridge(case.bridge, _sensor_points(case))
     sensors = _sensors(case, bridge)
     length = bridge.length
     models, entry_of, motions = _vehicles(case, length, warnings)
@@ -482,6 +557,7 @@ def plan(case: Case, *, seed=None) -> Plan:
         t,
         tuple(tracks),
         tuple(warnings),
+        _lateral(case, bridge, models, entry_of, motions),
     )
 
 
@@ -498,7 +574,8 @@ def build(plan: Plan) -> Prepared:
             tracks,
             bridge,
             road,
-            [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
+            list(plan.lateral)
+            or [np.broadcast_to(np.asarray(m.wheel_lateral, float), (m.n_wheels,)) for m in models],
         )
     except OffDeck as exc:  # a wheel path leaves a surface deck's mesh
         raise doc.error(("bridge",), f"a wheel path leaves the deck: {exc}") from None

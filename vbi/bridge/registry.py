@@ -134,8 +134,33 @@ def _modal_problems(spec) -> list[tuple[tuple, str]]:
     return modal_problems(spec, None if spec.of is None else build_bridge(spec.of))
 
 
+def _plate(spec, sensors: np.ndarray | None) -> Bridge:
+    """A Bogner–Fox–Schmit plate deck; grid lines run through the sensors."""
+    from vbi.bridge.plate import build_plate
+
+    return build_plate(spec, sensors)
+
+
+def _grillage(spec, sensors: np.ndarray | None) -> Bridge:
+    """A grillage of girders and transverse members; the sensors' x become stations."""
+    from vbi.bridge.grillage import build_grillage
+
+    return build_grillage(spec, sensors)
+
+
+def _grillage_problems(spec) -> list[tuple[tuple, str]]:
+    from vbi.bridge.grillage import grillage_problems
+
+    return grillage_problems(spec)
+
+
 #: Bridge models by ``spec.kind``.
-BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal}
+BRIDGE_MODELS: dict[str, BridgeBuilder] = {
+    "beam": _beam,
+    "modal": _modal,
+    "plate": _plate,
+    "grillage": _grillage,
+}
 
 #: ``problems(spec) -> [(key path, message), ...]``: what a kind's model rejects in a spec that
 #: the input layer accepted, found without building the whole model (kinds without an entry
@@ -143,6 +168,7 @@ BRIDGE_MODELS: dict[str, BridgeBuilder] = {"beam": _beam, "modal": _modal}
 BRIDGE_CHECKS: dict[str, Callable[[Any], list[tuple[tuple, str]]]] = {
     "beam": _beam_problems,
     "modal": _modal_problems,
+    "grillage": _grillage_problems,
 }
 
 
