@@ -90,10 +90,45 @@ def check_figure(fig) -> None:
     assert all(ax.get_xlabel() for ax in bottom)
 
 
-@pytest.mark.parametrize("name", list(FIGURES))
+@pytest.mark.parametrize("name", [n for n in FIGURES if n != "deck"])
 def test_crossing_figures_are_publishable(truck3d, name):
     assert unavailable(truck3d, name) is None
     check_figure(draw(truck3d, name))
+
+
+def test_deck_figure_is_a_labelled_map_of_the_deck_and_not_drawn_for_a_beam(truck3d):
+    """The deck figure: the deflection over the deck's quads at the time of the extreme, a
+    colour bar with words and a unit for its legend; a line bridge has none to draw."""
+    assert "line" in unavailable(truck3d, "deck")
+    plate = {
+        "kind": "plate",
+        "spans": [8.0],
+        "width": 4.0,
+        "supports": ["simple", "simple"],
+        "sides": "free",
+        "elements_per_span": 8,
+        "elements_across": 4,
+        "section": {"E": 3.5e10, "thickness": 0.5, "poisson": 0.2, "density": 2500},
+        "lanes": [{"centre": 0.0, "width": 3.5}],
+    }
+    case = make_case(
+        bridge=plate,
+        vehicles=[{"model": "5-axle-articulated-3d", "speed": 20.0, "start": -1.0, "lane": 1}],
+        solver={"dt": 0.005},
+        output={"sensors": [{"name": "midspan", "x": 4.0}]},
+    )
+    results = simulate(case)
+    assert unavailable(results, "deck") is None
+    fig = draw(results, "deck")
+    fig.canvas.draw()
+    deck, bar = fig.axes  # the map and its colour bar
+    assert deck.collections and deck.collections[0].get_array().size > 0
+    assert deck.get_xlabel() == "position along the bridge (m)"
+    assert deck.get_ylabel() == "position across the deck (m, left)"
+    assert bar.get_ylabel() == "deflection (mm, up)"
+    assert deck.get_aspect() == 1.0
+    peak = np.abs(results.node_deflection).max()
+    assert np.abs(deck.collections[0].get_array()).max() == pytest.approx(1e3 * peak)
 
 
 def test_ten_wheels_one_panel_per_axle_named_from_one(truck3d):

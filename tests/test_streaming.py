@@ -205,8 +205,14 @@ def test_the_history_check_counts_what_a_streaming_run_holds():
 
     whole = history_bytes(1e5, 900, 3, 10)
     held = history_bytes(1e5, 900, 3, 10, n_bridge_dof=800, every=100, window=CHUNK)
-    # per step: 3 x 100 vehicle DOFs + 3 x 12 sensor outputs + 3 x 10 wheel histories;
-    # every 100 steps 2 x 800 bridge values; the window of CHUNK + 1 steps of 3 x 900
+    from vbi.quantities import QUANTITIES
+
+    # per step: 3 x 100 vehicle DOFs + 3 sensors x (each quantity and its static reference) +
+    # 3 x 10 wheel histories; every 100 steps 2 x 800 bridge values; the window of CHUNK + 1
+    # steps of 3 x 900
+    per_sensor = sum(1 + (q.static is not None) for q in QUANTITIES)
+    assert per_sensor >= 12
     steps = 1e5 + 1
-    assert held == 8 * (steps * (300 + 36 + 30) + 1001 * 1600 + (CHUNK + 1) * 2700)
+    sensors = 3 * per_sensor
+    assert held == 8 * (steps * (300 + sensors + 30) + 1001 * 1600 + (CHUNK + 1) * 2700)
     assert held < whole / 5

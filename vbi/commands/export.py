@@ -57,6 +57,13 @@ def run(args: argparse.Namespace) -> int:
 
     if not (args.xdmf or args.vtu or args.csv):
         raise UsageError(Problem("vbi export", (), "nothing to do: give --xdmf, --vtu or --csv"))
+    from vbi.limits import path_problem
+
+    for flag, name in (("FILE", args.file), ("--xdmf", args.xdmf), ("--vtu", args.vtu),
+                       ("--csv", args.csv)):  # fmt: skip
+        why = None if name is None else path_problem(name)
+        if why is not None:  # before any file system call, which would raise
+            raise InputError(Problem(flag, (), f"not a file name: {why}"))
     source = Path(args.file)
     if args.xdmf:
         _check_target(source, args.xdmf, "--xdmf", Path(args.xdmf + ".h5"))

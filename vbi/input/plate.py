@@ -22,12 +22,13 @@ section has D = E t³/12(1 − ν²), D_1 = ν D, D_xy = (1 − ν) D/2, mass ρ
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal, Union, get_args
 
 from pydantic import (
     BeforeValidator,
     Discriminator,
     Tag,
+    WithJsonSchema,
     field_validator,
     model_validator,
 )
@@ -91,6 +92,15 @@ PlateSection = Annotated[
 ]
 
 
+#: ``sides`` in the JSON Schema: one edge condition for both sides, or a pair.
+_SIDES_SCHEMA = {
+    "anyOf": [
+        {"enum": list(get_args(Edge))},
+        {"type": "array", "items": {"enum": list(get_args(Edge))}, "minItems": 2, "maxItems": 2},
+    ]
+}
+
+
 def _pair(value: Any) -> Any:
     return [value, value] if isinstance(value, str) else value
 
@@ -111,7 +121,11 @@ class PlateSpec(Spec):
     spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
     width: Positive("m")
     supports: tuple[Edge, ...]
-    sides: Annotated[tuple[Edge, Edge], BeforeValidator(_pair)] = ("free", "free")
+    sides: Annotated[
+        tuple[Edge, Edge],
+        BeforeValidator(_pair),
+        WithJsonSchema(_SIDES_SCHEMA),
+    ] = ("free", "free")
     elements_per_span: PositiveInt = 16
     elements_across: PositiveInt = 8
     section: PlateSection

@@ -372,6 +372,8 @@ def unavailable(r: Results, name: str) -> str | None:
     """Why figure ``name`` has nothing to show for ``r`` (None if it has)."""
     if name == "vehicle" and not _vehicle_panels(r):
         return "the vehicles have no degrees of freedom (moving forces)"
+    if name == "deck" and not any(kind == "quad" for kind, _ in (r.mesh_cells or ())):
+        return "the bridge is a line, not a deck (its deflection is in the envelope figure)"
     if name == "road" and not np.any(np.asarray(r.road_elevation)):
         return "the road is smooth (zero elevation under every wheel)"
     return None
