@@ -53,7 +53,15 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "vbi.simulate",
         "vbi.compare",
     ),
-    "top": ("vbi.io", "vbi.plots", "vbi.batch", "vbi.cli", "vbi.commands", "vbi.__main__"),
+    "top": (
+        "vbi.io",
+        "vbi.plots",
+        "vbi.batch",
+        "vbi.traffic",
+        "vbi.cli",
+        "vbi.commands",
+        "vbi.__main__",
+    ),
 }
 
 #: layer -> the layers it must not import.

@@ -21,6 +21,7 @@ COMMANDS: tuple[str, ...] = (
     "run",
     "compare",
     "batch",
+    "traffic",
     "plot",
     "export",
     "modes",

@@ -21,7 +21,7 @@ from pathlib import Path
 from vbi.batch.executors import check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
 from vbi.batch.store import StudyStore
-from vbi.batch.study import Choice, Study
+from vbi.batch.study import Study
 from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, run_batch
 from vbi.errors import InputError, Problem
 
@@ -69,19 +69,6 @@ class StudyReport:
         return self.failed == 0 and self.not_computed == 0 and not self.interrupted
 
 
-def _numeric(study: Study) -> dict[str, bool]:
-    out = {}
-    for key, _, values in study.sweep:
-        out[key] = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-    if study.random is not None:
-        for key, dist in study.random.keys.items():
-            number = not isinstance(dist, Choice) or all(
-                isinstance(v, int | float) and not isinstance(v, bool) for v in dist.values
-            )
-            out[key] = out.get(key, True) and number
-    return out
-
-
 def _group_key(data: dict) -> str:
     """Equal for runs that may march in lockstep (the worker checks the built systems)."""
     rest = {k: v for k, v in data.items() if k not in ("name", "description", "road")}
@@ -117,7 +104,7 @@ def _open_store(study: Study, out: Path, resume: bool, keep: str | None, overwri
     if keep not in KEEP:
         raise InputError(Problem("--keep", (), f"expected one of {', '.join(KEEP)}, got {keep!r}"))
     entropy = study.seed if study.seed is not None else fresh_entropy()
-    return StudyStore.create(out, study, keep, entropy, _numeric(study))
+    return StudyStore.create(out, study, keep, entropy, study.numeric_parameters())
 
 
 def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
@@ -135,10 +122,15 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
             continue
         task = RunTask(i, data, study.base.source, path, store.entropy)
         groups.setdefault(_group_key(data), []).append(task)
-    batches = []
+    batches, rest = [], []
     for tasks in groups.values():
         tasks.sort(key=lambda t: (-_speed(t.case), t.index))
-        batches.extend(tasks[k : k + size] for k in range(0, len(tasks), size))
+        full = len(tasks) - len(tasks) % size
+        batches.extend(tasks[k : k + size] for k in range(0, full, size))
+        rest.extend(tasks[full:])
+    # the remainders of the groups (and groups of one: runs that share nothing, such as
+    # the events of a traffic stream) share batches
+    batches.extend(rest[k : k + size] for k in range(0, len(rest), size))
     return batches, failed
 
 

@@ -278,6 +278,19 @@ class Study:
         rng = draw_generator(entropy, d)
         return {key: dist.draw(rng) for key, dist in self.random.keys.items()}
 
+    def numeric_parameters(self) -> dict[str, bool]:
+        """Per parameter: whether every value it takes is a number (stored as float)."""
+
+        def number(v: Any) -> bool:
+            return isinstance(v, int | float) and not isinstance(v, bool)
+
+        out = {key: all(number(v) for v in values) for key, _, values in self.sweep}
+        if self.random is not None:
+            for key, dist in self.random.keys.items():
+                num = not isinstance(dist, Choice) or all(number(v) for v in dist.values)
+                out[key] = out.get(key, True) and num
+        return out
+
     def values(self, index: int, entropy: int) -> dict[str, Any]:
         """The swept and drawn values of run ``index`` (key as written → value)."""
         g, d, _ = self.point(index)

@@ -1,0 +1,211 @@
+"""``vbi traffic TRAFFIC --bridge BRIDGE --days N -o OUT.h5``: days of random traffic over a
+bridge, event by event, and the lifetime statistics (assessment DAF)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import Counter
+
+from vbi.commands._common import format_table, print_json
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "traffic",
+        help="simulate days of random truck traffic over a bridge; lifetime DAF",
+        description="Cut a seeded truck stream (or a replayed weigh-in-motion record) into "
+        "bridge events, simulate every event with its static twin on every core or a Dask "
+        "cluster into a study results file (resumable), and fit the daily maxima of the "
+        "static and dynamic load effects: characteristic values and the assessment DAF. "
+        "Exit 1 if any event failed or is missing.",
+    )
+    p.add_argument("traffic", metavar="TRAFFIC", help="traffic file (YAML)")
+    p.add_argument("--bridge", required=True, help="bridge: a library name or a file")
+    p.add_argument("--days", type=float, help="days of traffic (may be fractional)")
+    p.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="results file")
+    p.add_argument("-j", "--jobs", type=int, metavar="N", help="workers (default: all cores)")
+    p.add_argument(
+        "--scheduler",
+        default="local",
+        metavar="WHERE",
+        help="local (a process pool), dask://HOST:PORT or dask-local",
+    )
+    p.add_argument("--resume", action="store_true", help="compute only the events OUT.h5 lacks")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
+    p.add_argument("--seed", type=int, help="stream seed (overrides the traffic file's)")
+    p.add_argument("--batch-size", type=int, metavar="B", help="events per batch")
+    p.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: when stderr is a terminal)",
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=run)
+
+
+def _seed_of_file(path: str) -> int | None:
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            value = f.attrs["seed"]
+    except (OSError, KeyError):
+        return None
+    return int(value.decode() if isinstance(value, bytes) else value)
+
+
+def _study(args: argparse.Namespace):
+    from pathlib import Path
+
+    from vbi.errors import InputError, Problem
+    from vbi.traffic.study import load_traffic, traffic_study
+    from vbi.traffic.wim import replay_stream
+
+    traffic = load_traffic(args.traffic)
+    seed = args.seed
+    if seed is None and traffic.spec.seed is None and args.resume and Path(args.output).is_file():
+        seed = _seed_of_file(args.output)  # the fresh seed the file was made with
+    stream = digest = None
+    days = args.days
+    if traffic.spec.wim is not None:
+        stream, digest, span = replay_stream(traffic, days)
+        days = days if days is not None else span
+    if days is None:
+        raise InputError(Problem("--days", (), "required (days of traffic, e.g. --days 1)"))
+    return traffic_study(traffic, args.bridge, days, seed, stream, digest)
+
+
+def _bar(enabled: bool | None):
+    from vbi.commands.batch import _Bar
+
+    return _Bar(enabled)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vbi.batch import read_table, run_study
+    from vbi.traffic.lifetime import lifetime_statistics
+
+    study = _study(args)
+    bar = _bar(args.progress)
+    try:
+        report = run_study(
+            study,
+            args.output,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            batch_size=args.batch_size,
+            overwrite=args.overwrite,
+            progress=bar.update,
+            on_start=bar.start,
+        )
+    finally:
+        bar.close()
+    table = read_table(report.path)
+    s = study.traffic.spec.statistics
+    statistics = lifetime_statistics(
+        table,
+        study.days,
+        distribution=s.distribution,
+        return_period_years=s.return_period_years,
+        days_per_year=s.days_per_year,
+        bootstrap=s.bootstrap,
+        confidence=s.confidence,
+        entropy=study.seed,
+    )
+    failures = table.failures()
+    sizes = Counter(int(n) for n in study.events.sizes())
+    summary = {
+        "traffic": study.name,
+        "bridge": study.bridge.get("name", args.bridge),
+        "days": study.days,
+        "seed": str(study.seed),
+        "trucks": len(study.stream),
+        "events": study.n_runs,
+        "events_by_trucks": {str(k): v for k, v in sorted(sizes.items())},
+        "output_file": str(report.path),
+        "already_done": report.before,
+        "computed": report.computed,
+        "failed": len(failures),
+        "not_computed": report.not_computed,
+        "interrupted": report.interrupted,
+        "wall_s": report.wall_s,
+        "workers": report.workers,
+        "statistics": statistics,
+        "failures": [{"index": i, "error": e} for i, e in failures],
+        "lost": list(report.lost),
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        _print(summary, report)
+    for reason in report.lost:
+        print(f"error: events lost with a worker: {reason}", file=sys.stderr)
+    if report.interrupted or report.not_computed:
+        print(
+            f"error: {report.not_computed} events not computed"
+            + (" (interrupted)" if report.interrupted else "")
+            + f"; complete them with: vbi traffic {args.traffic} --bridge {args.bridge} "
+            f"--days {study.days:g} -o {args.output} --resume",
+            file=sys.stderr,
+        )
+    if report.interrupted:
+        return 130
+    return 0 if not failures and not report.not_computed else 1
+
+
+def _print(summary: dict, report) -> None:
+    by = ", ".join(f"{v} with {k}" for k, v in summary["events_by_trucks"].items())
+    print(
+        f"traffic {summary['traffic']} over {summary['bridge']}: {summary['days']:g} days, "
+        f"{summary['trucks']} trucks in {summary['events']} events ({by}); "
+        f"{summary['computed']} computed in {summary['wall_s']:.3g} s on {summary['workers']}, "
+        f"{summary['failed']} failed"
+    )
+    rows = []
+    for e in summary["statistics"]:
+        ci = e.get("ci") or [None, None]
+        rows.append(
+            [
+                e["sensor"],
+                e["effect"],
+                e["events"],
+                e["max_static"],
+                e["max_dynamic"],
+                e.get("characteristic_static"),
+                e.get("characteristic_dynamic"),
+                e.get("assessment_daf"),
+                ci[0],
+                ci[1],
+            ]
+        )
+    if rows:
+        s = summary["statistics"][0]
+        print(
+            f"\ncharacteristic values: {s['return_period_years']:g}-year return period, "
+            f"{s['days_per_year']:g} days a year, daily maxima"
+        )
+        header = [
+            "sensor",
+            "effect",
+            "events",
+            "max static",
+            "max dynamic",
+            "char. static",
+            "char. dynamic",
+            "assessment DAF",
+            "CI low",
+            "CI high",
+        ]
+        print(format_table(header, rows))
+        why = {e["why_not"] for e in summary["statistics"] if e.get("why_not")}
+        for w in why:
+            print(f"no assessment DAF: {w}")
+    if summary["failures"]:
+        counts = Counter(f["error"] for f in summary["failures"])
+        print(f"\n{len(summary['failures'])} failed events:")
+        for message, count in counts.most_common(10):
+            print(f"  {count} x {message}")
+    print(f"\nresults: {report.path}")

@@ -1,0 +1,231 @@
+"""Traffic files: lanes with their flows, a fleet of truck classes, the run settings.
+
+A traffic file is YAML (see ``docs/traffic.md``)::
+
+    name: two-lane-highway
+    seed: 2026                       # the stream's seed (fresh and recorded if absent)
+    lanes:
+      - {name: north, direction: 1, flow: 41.7}       # trucks per hour (Poisson arrivals)
+      - {name: south, direction: -1, headway: {distribution: lognormal, mean: 86, std: 80}}
+    min_gap: 5.0                     # m, least clearance between trucks of one lane
+    fleet:
+      - name: 2-axle
+        model: 2-axle-rigid          # the class's parent vehicle (library name or path)
+        share: 0.25                  # of the trucks (shares are normalised)
+        gross_weight: {distribution: normal, mean: 1.5e5, std: 3.0e4, low: 6.0e4}  # N
+        axle_shares: {mean: [0.36, 0.64], concentration: 300}
+        spacings: [{distribution: uniform, low: 4.5, high: 6.0}]                  # m
+        speed: {distribution: normal, mean: 22.0, std: 2.0, low: 16, high: 28}    # m/s
+        correlation: [{between: [gross_weight, "spacings[0]"], r: 0.3}]
+    road: {profile: iso8608, class: A}    # the events' road (a case's road)
+    approach: 15.0                   # m of road before the bridge for the first truck
+    solver: {dt: 2.0e-3}             # a case's solver block
+    output: {sensors: [{name: midspan, x: 12.5}]}
+    statistics: {distribution: gumbel, return_period_years: 1000, days_per_year: 250}
+
+These are the checks of the data only; the classes' vehicles are checked when the fleet is
+built (:mod:`vbi.traffic.fleet`).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.traffic.distributions import Marginal
+
+__all__ = ["ClassSpec", "LaneSpec", "StatisticsSpec", "TrafficSpec"]
+
+
+class _Bounds(Spec):
+    low: Finite() | None = None
+    high: Finite() | None = None
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.low is not None and self.high is not None and self.high <= self.low:
+            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
+        return self
+
+    def marginal(self) -> Marginal:
+        params = self.model_dump(exclude={"distribution", "low", "high"})
+        return Marginal(self.distribution, params, self.low, self.high)
+
+
+class Fixed(Spec):
+    """Every truck the same ``value``."""
+
+    distribution: Literal["fixed"]
+    value: Finite()
+
+    def marginal(self) -> Marginal:
+        return Marginal("fixed", {"value": self.value})
+
+
+class Uniform(Spec):
+    """Uniform on [low, high]."""
+
+    distribution: Literal["uniform"]
+    low: Finite()
+    high: Finite()
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.high <= self.low:
+            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
+        return self
+
+    def marginal(self) -> Marginal:
+        return Marginal("uniform", {"low": self.low, "high": self.high}, self.low, self.high)
+
+
+class Normal(_Bounds):
+    """Normal of ``mean`` and ``std``, optionally truncated to [low, high]."""
+
+    distribution: Literal["normal"]
+    mean: Finite()
+    std: Positive()
+
+
+class LogNormal(_Bounds):
+    """Lognormal of the given ``mean`` and ``std`` of the variable (not of its log)."""
+
+    distribution: Literal["lognormal"]
+    mean: Positive()
+    std: Positive()
+
+
+class Mixture(_Bounds):
+    """A mixture of normals: ``weights`` (normalised), ``means``, ``stds``."""
+
+    distribution: Literal["mixture"]
+    weights: Annotated[list[NonNegative()], Field(min_length=1)]
+    means: list[Finite()]
+    stds: list[Positive()]
+
+    @model_validator(mode="after")
+    def _lengths(self):
+        n = len(self.weights)
+        if len(self.means) != n or len(self.stds) != n:
+            raise bad("weights, means and stds must have one entry per component")
+        if sum(self.weights) <= 0:
+            raise bad("the weights sum to 0")
+        return self
+
+
+Distribution = Annotated[
+    Fixed | Uniform | Normal | LogNormal | Mixture, Field(discriminator="distribution")
+]
+
+
+class SharesSpec(Spec):
+    """Axle-load shares: Dirichlet of the given ``mean`` (one per axle, normalised) and
+    ``concentration`` (larger: less scatter; absent: every truck at the mean)."""
+
+    mean: Annotated[list[Positive()], Field(min_length=1)]
+    concentration: Positive() | None = None
+
+
+class CorrelationSpec(Spec):
+    """Correlation ``r`` of the normal scores of two properties of a class."""
+
+    between: Annotated[list[str], Field(min_length=2, max_length=2)]
+    r: Fraction(-0.999, 0.999)
+
+
+_PROPERTY = re.compile(r"^(gross_weight|speed|spacings\[(\d+)\])$")
+
+
+class ClassSpec(Spec):
+    """One vehicle class of the fleet."""
+
+    name: Annotated[str, Field(min_length=1)]
+    model: str | dict[str, Any]
+    share: Positive()
+    gross_weight: Distribution | None = None
+    axle_shares: SharesSpec | None = None
+    spacings: list[Distribution] | None = None
+    speed: Distribution
+    correlation: list[CorrelationSpec] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _properties(self):
+        n_spacings = len(self.spacings) if self.spacings is not None else None
+        for c in self.correlation:
+            for prop in c.between:
+                m = _PROPERTY.match(prop)
+                if m is None:
+                    raise bad(
+                        "correlation of '{p}': expected gross_weight, speed or spacings[i]",
+                        p=prop,
+                    )
+                if m.group(2) is not None and (n_spacings is None or int(m.group(2)) >= n_spacings):
+                    raise bad("correlation of '{p}': no such spacing", p=prop)
+                if prop == "gross_weight" and self.gross_weight is None:
+                    raise bad("correlation of gross_weight, which is not sampled")
+            if c.between[0] == c.between[1]:
+                raise bad("a property correlated with itself")
+        return self
+
+    def properties(self) -> list[str]:
+        """The sampled properties, in copula order."""
+        out = ["speed"]
+        if self.gross_weight is not None:
+            out.append("gross_weight")
+        out += [f"spacings[{i}]" for i in range(len(self.spacings or ()))]
+        return out
+
+
+class LaneSpec(Spec):
+    """A lane: its direction and its flow (``flow`` in trucks per hour: Poisson arrivals; or
+    a ``headway`` distribution in s)."""
+
+    name: Annotated[str, Field(min_length=1)]
+    direction: Literal[1, -1] = 1
+    flow: Positive("trucks/h") | None = None
+    headway: Distribution | None = None
+
+    @model_validator(mode="after")
+    def _one_of(self):
+        if (self.flow is None) == (self.headway is None):
+            raise bad("give exactly one of 'flow' (trucks/h) and 'headway' (s)")
+        return self
+
+
+class StatisticsSpec(Spec):
+    """Lifetime statistics of the block (daily) maxima."""
+
+    distribution: Literal["gumbel", "gev"] = "gumbel"
+    return_period_years: Positive("years") = 1000.0
+    days_per_year: Positive("days") = 250.0
+    bootstrap: PositiveInt = 500
+    confidence: Fraction(0.5, 0.999) = 0.95
+
+
+class TrafficSpec(Spec):
+    """The top level of a traffic file."""
+
+    name: Annotated[str, Field(min_length=1)]
+    description: str = ""
+    seed: Annotated[int, Field(strict=True, ge=0)] | None = None
+    lanes: Annotated[list[LaneSpec], Field(min_length=1)]
+    min_gap: NonNegative("m") = 5.0
+    fleet: Annotated[list[ClassSpec], Field(min_length=1)]
+    wim: str | None = None
+    road: dict[str, Any] | None = None
+    approach: NonNegative("m") = 15.0
+    solver: dict[str, Any] = Field(default_factory=dict)
+    output: dict[str, Any] = Field(default_factory=dict)
+    statistics: StatisticsSpec = StatisticsSpec()
+
+    @model_validator(mode="after")
+    def _unique(self):
+        for what, items in (("lane", self.lanes), ("class", self.fleet)):
+            names = [i.name for i in items]
+            dup = {n for n in names if names.count(n) > 1}
+            if dup:
+                raise bad("{what} names must be unique: {d}", what=what, d=", ".join(sorted(dup)))
+        return self
