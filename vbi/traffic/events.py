@@ -78,8 +78,10 @@ def vehicle_starts(
     """
     idx = np.asarray(trucks)
     t, v = stream.time[idx], stream.speed[idx]
-    t0 = float(np.min(t - approach / v))
-    behind = v * (t - t0)  # distance before the entry end at t0
+    rel = t - t[0]  # times from the first arrival: no round-off of the stream's clock
+    lead = float(np.min(rel - approach / v))
+    t0 = float(t[0]) + lead
+    behind = v * (rel - lead)  # distance before the entry end at t0
     d = directions[stream.lane[idx]]
     starts = np.where(d > 0, -behind, bridge_length + behind)
     return starts, t0

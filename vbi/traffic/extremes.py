@@ -80,10 +80,10 @@ def fit_maxima(maxima: np.ndarray, distribution: str = "gumbel") -> Fit:
     x = x[~np.isnan(x)]
     if len(x) == 0:
         raise ValueError("no block maxima to fit")
-    if np.ptp(x) <= 1e-12 * max(np.max(np.abs(x)), 1e-300):
-        return Fit("point", (float(x[0]),), len(x))
     if len(x) < 3:
         raise ValueError(f"{len(x)} block maxima are too few for a fit (at least 3)")
+    if np.ptp(x) <= 1e-12 * max(np.max(np.abs(x)), 1e-300):
+        return Fit("point", (float(x[0]),), len(x))
     loc, scale = stats.gumbel_r.fit(x)
     if distribution == "gumbel":
         return Fit("gumbel", (float(loc), float(scale)), len(x))

@@ -1,0 +1,273 @@
+"""vbi traffic (#19): events run through the batch engine; a lone truck equals vbi run, a
+stream of identical trucks has the single truck's static extreme as characteristic value,
+a killed run resumes losing and duplicating nothing, a WIM record is replayed exactly."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+import vbi
+from vbi.batch import read_table, run_seed, run_study
+from vbi.config import dump_yaml, parse_yaml
+from vbi.traffic.lifetime import event_effects, lifetime_statistics
+from vbi.traffic.stream import DAY
+from vbi.traffic.study import load_traffic, traffic_from, traffic_study
+
+ROOT = Path(__file__).resolve().parent.parent
+
+BRIDGE = {
+    "name": "coarse-20m",
+    "spans": [20.0],
+    "supports": ["pinned", "pinned"],
+    "elements_per_span": 10,
+    "section": {"E": 3.5e10, "I": 1.39, "mass_per_length": 18000.0},
+    "damping": {"ratio": 0.03},
+}
+
+TRAFFIC = """
+name: identical-trucks
+seed: 11
+lanes:
+  - {name: east, direction: 1, headway: {distribution: fixed, value: 21600.0}}
+fleet:
+  - name: two
+    model: 2-axle-rigid
+    share: 1
+    gross_weight: {distribution: fixed, value: 1.6e5}
+    axle_shares: {mean: [0.4, 0.6]}
+    spacings: [{distribution: fixed, value: 5.0}]
+    speed: {distribution: fixed, value: 22.0}
+road: {profile: iso8608, class: A}
+approach: 5.0
+solver: {dt: 0.01}
+output: {sensors: [{name: midspan, x: 10.0}]}
+statistics: {bootstrap: 20}
+"""
+
+
+@pytest.fixture(scope="module")
+def identical(tmp_path_factory):
+    d = tmp_path_factory.mktemp("traffic")
+    traffic = traffic_from(parse_yaml(TRAFFIC, str(d / "traffic.yaml"), d / "traffic.yaml"))
+    study = traffic_study(traffic, BRIDGE, 3.0)
+    report = run_study(study, d / "out.h5", jobs=1)
+    assert report.ok
+    return study, read_table(d / "out.h5"), d
+
+
+def _single(study, index: int):
+    """Event ``index`` run alone, as ``vbi run`` runs a case file, with the event's seed."""
+    from vbi.checks import case_from_document
+
+    doc = parse_yaml(dump_yaml(study.case_data(index)), "event.yaml")
+    return vbi.simulate(case_from_document(doc), seed=run_seed(study.seed, index))
+
+
+def test_events_of_a_lone_truck_equal_vbi_run(identical):
+    study, table, _ = identical
+    assert study.n_runs == 9 and set(study.events.sizes()) == {1}
+    row = int(np.flatnonzero(table.index == 5)[0])
+    single = _single(study, 5).summary()["sensors"]["midspan"]
+    for effect, cols in (("moment", "moment"), ("deflection", "deflection")):
+        unit = "nm" if effect == "moment" else "m"
+        for kind in ("static", "dynamic"):
+            got = table.sensors["midspan"][f"{cols}_{kind}"][row]
+            want = single[effect][f"{kind}_extreme_{unit}"]
+            assert got == pytest.approx(want, rel=1e-12, abs=0.0)
+
+
+def test_characteristic_static_of_identical_trucks_is_the_single_truck_static_extreme(identical):
+    study, table, _ = identical
+    single = _single(study, 0).summary()["sensors"]["midspan"]["moment"]["static_extreme_nm"]
+    static, dynamic = event_effects(table, "midspan", "moment")
+    np.testing.assert_allclose(static, single, rtol=1e-12)
+    stats = lifetime_statistics(table, study.days, bootstrap=20, entropy=study.seed)
+    moment = next(s for s in stats if s["effect"] == "moment")
+    assert moment["fitted_blocks"] == 3
+    assert moment["static_fit"]["distribution"] == "point"
+    assert moment["characteristic_static"] == pytest.approx(single, rel=1e-12)
+    # each event has its own road realisation: the dynamic maxima differ, and are fitted
+    assert np.ptp(dynamic) > 0
+    assert moment["dynamic_fit"]["distribution"] == "gumbel"
+    assert moment["assessment_daf"] == pytest.approx(
+        moment["characteristic_dynamic"] / single, rel=1e-12
+    )
+
+
+def test_event_parameters_name_the_trucks(identical):
+    _, table, _ = identical
+    days = np.asarray(table.values["day"])
+    assert sorted(days.tolist()) == [0] * 3 + [1] * 3 + [2] * 3
+    trucks = table.values["trucks"][0]
+    assert trucks[0]["class"] == "two" and trucks[0]["gross_weight_n"] == pytest.approx(1.6e5)
+    assert table.values["n_trucks"][0] == 1
+
+
+def test_the_traffic_command_prints_the_assessment_daf(tmp_path, capsys):
+    from vbi.cli import main
+
+    (tmp_path / "traffic.yaml").write_text(TRAFFIC)
+    (tmp_path / "bridge.yaml").write_text(json.dumps(BRIDGE))
+    args = [
+        "traffic",
+        str(tmp_path / "traffic.yaml"),
+        "--bridge",
+        str(tmp_path / "bridge.yaml"),
+        "--days",
+        "3",
+        "-o",
+        str(tmp_path / "out.h5"),
+        "-j",
+        "1",
+        "--json",
+    ]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["events"] == 9 and out["computed"] == 9 and out["failed"] == 0
+    moment = next(s for s in out["statistics"] if s["effect"] == "moment")
+    assert moment["assessment_daf"] > 1.0
+    assert main([*args[:-1], "--resume", "--json"]) == 0  # complete: nothing to compute
+    again = json.loads(capsys.readouterr().out)
+    assert again["computed"] == 0 and again["already_done"] == 9
+    assert main([*args[:4], "-o", str(tmp_path / "x.h5")]) == 1  # no --days
+    assert "--days: required" in capsys.readouterr().err
+
+
+def _rows(path: Path) -> int:
+    try:
+        with h5py.File(path, "r", locking=False) as f:
+            return int(f["runs"].attrs["rows"])
+    except (OSError, KeyError):
+        return 0
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_kill_then_resume_loses_and_duplicates_no_event(tmp_path):
+    from vbi.batch.journal import journal_path, scan
+
+    # 28 events a day (56 in all), each long enough for the kill to land mid-way
+    text = TRAFFIC.replace("value: 21600.0", "value: 3000.0").replace("dt: 0.01", "dt: 0.001")
+    (tmp_path / "traffic.yaml").write_text(text)
+    (tmp_path / "bridge.yaml").write_text(json.dumps(BRIDGE))
+    out = tmp_path / "killed.h5"
+    cmd = [
+        sys.executable,
+        "-m",
+        "vbi",
+        "traffic",
+        str(tmp_path / "traffic.yaml"),
+        "--bridge",
+        str(tmp_path / "bridge.yaml"),
+        "--days",
+        "2",
+        "-o",
+        str(out),
+        "-j",
+        "2",
+    ]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [*cmd, "--batch-size", "1", "--no-progress"],
+        cwd=ROOT,
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while _rows(out) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    finally:
+        time.sleep(0.5)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+    journal = scan(journal_path(out))
+    assert journal is not None, "the run completed before it was killed"
+    done = len(journal.indices)
+    assert 3 <= done < 56
+    result = subprocess.run(
+        [*cmd, "--resume", "--json"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=240
+    )
+    assert result.returncode == 0, result.stderr
+    summary = json.loads(result.stdout)
+    assert summary["already_done"] == done and summary["computed"] == 56 - done
+    final = read_table(out)
+    assert final.index.tolist() == list(range(56))
+    with h5py.File(out, "r") as f:
+        assert sorted(f["runs/index"][()].tolist()) == list(range(56))
+    # the same numbers as an uninterrupted run
+    traffic = load_traffic(tmp_path / "traffic.yaml")
+    study = traffic_study(traffic, BRIDGE, 2.0)
+    for i in (0, 55):
+        row = int(np.flatnonzero(final.index == i)[0])
+        single = _single(study, i).summary()["sensors"]["midspan"]["moment"]
+        assert final.sensors["midspan"]["moment_dynamic"][row] == pytest.approx(
+            single["dynamic_extreme_nm"], rel=1e-12
+        )
+
+
+WIM = """time_s,lane,speed_kmh,n_axles,w1_kg,w2_kg,w3_kg,s1_m,s2_m
+10.0,east,79.2,2,6000,10000,,5.2,
+50.5,1,81.0,3,6500,8000,8200,4.4,1.35
+20000.0,east,75.6,2,5000,7000,,4.9,
+"""
+
+
+def test_a_wim_record_is_replayed_exactly(tmp_path):
+    from vbi.traffic.wim import fit_fleet, read_wim, replay_stream
+
+    (tmp_path / "wim.csv").write_text(WIM)
+    text = TRAFFIC.replace("road:", "wim: wim.csv\nroad:").replace(
+        "fleet:",
+        "fleet:\n  - {name: three, model: 3-axle-rigid, share: 1, speed: "
+        "{distribution: fixed, value: 20.0}}",
+    )
+    (tmp_path / "traffic.yaml").write_text(text)
+    traffic = load_traffic(tmp_path / "traffic.yaml")
+    stream, digest, span = replay_stream(traffic, None)
+    assert span == 1.0 and len(stream) == 3
+    np.testing.assert_array_equal(stream.time, [10.0, 50.5, 20000.0])
+    np.testing.assert_allclose(stream.speed, np.array([79.2, 81.0, 75.6]) / 3.6, rtol=1e-15)
+    np.testing.assert_allclose(
+        stream.gross_weight, np.array([16000, 22700, 12000]) * 9.81, rtol=1e-15
+    )
+    assert stream.cls.tolist() == [1, 0, 1]  # by axle count: 'two' has 2, 'three' 3
+    np.testing.assert_array_equal(stream.spacings[1], [4.4, 1.35])
+    np.testing.assert_allclose(stream.shares[0, :2], [6000 / 16000, 10000 / 16000], rtol=1e-15)
+    study = traffic_study(traffic, BRIDGE, span, stream=stream, wim_digest=digest)
+    vehicle = study.vehicle(0)
+    from vbi.traffic.fleet import vehicle_model
+
+    loads = vehicle_model(vehicle).static_axle_loads(9.81)
+    np.testing.assert_allclose(loads, [6000 * 9.81, 10000 * 9.81], rtol=1e-10)
+    table = read_wim(str(tmp_path / "wim.csv"), ["east"], [("three", 3), ("two", 2)])
+    fitted = fit_fleet(table, ["east"], [("three", "3-axle-rigid", 3), ("two", "2-axle-rigid", 2)])
+    assert fitted["lanes"][0]["flow"] == pytest.approx(3 / 6.0)  # over 6 whole hours
+    two = next(c for c in fitted["fleet"] if c["name"] == "two")
+    assert two["share"] == pytest.approx(2 / 3)
+    assert two["gross_weight"]["mean"] == pytest.approx(14000 * 9.81)
+    assert DAY == 86400.0
+
+
+def test_a_bad_wim_row_is_one_line_with_its_row(tmp_path):
+    from vbi.errors import InputError
+    from vbi.traffic.wim import read_wim
+
+    (tmp_path / "wim.csv").write_text(WIM.replace("79.2", "fast"))
+    with pytest.raises(InputError, match=r"row 2, speed_kmh: expected a number, got 'fast'"):
+        read_wim(str(tmp_path / "wim.csv"), ["east"], [("two", 2), ("three", 3)])
