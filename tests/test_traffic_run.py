@@ -269,5 +269,5 @@ def test_a_bad_wim_row_is_one_line_with_its_row(tmp_path):
     from vbi.traffic.wim import read_wim
 
     (tmp_path / "wim.csv").write_text(WIM.replace("79.2", "fast"))
-    with pytest.raises(InputError, match=r"row 2, speed_kmh: expected a number, got 'fast'"):
+    with pytest.raises(InputError, match=r"truck 1, speed_kmh: expected a number, got 'fast'"):
         read_wim(str(tmp_path / "wim.csv"), ["east"], [("two", 2), ("three", 3)])

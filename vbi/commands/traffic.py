@@ -34,6 +34,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="compute only the events OUT.h5 lacks")
     p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument("--seed", type=int, help="stream seed (overrides the traffic file's)")
+    p.add_argument(
+        "--wim",
+        metavar="CSV",
+        help="replay this weigh-in-motion table instead of sampling trucks (the traffic "
+        "file gives the lanes and the classes' vehicles)",
+    )
     p.add_argument("--batch-size", type=int, metavar="B", help="events per batch")
     p.add_argument(
         "--progress",
@@ -69,8 +75,8 @@ def _study(args: argparse.Namespace):
         seed = _seed_of_file(args.output)  # the fresh seed the file was made with
     stream = digest = None
     days = args.days
-    if traffic.spec.wim is not None:
-        stream, digest, span = replay_stream(traffic, days)
+    if args.wim is not None or traffic.spec.wim is not None:
+        stream, digest, span = replay_stream(traffic, days, args.wim)
         days = days if days is not None else span
     if days is None:
         raise InputError(Problem("--days", (), "required (days of traffic, e.g. --days 1)"))
@@ -111,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
         distribution=s.distribution,
         return_period_years=s.return_period_years,
         days_per_year=s.days_per_year,
+        block_hours=s.block_hours,
         bootstrap=s.bootstrap,
         confidence=s.confidence,
         entropy=study.seed,
@@ -185,7 +192,7 @@ def _print(summary: dict, report) -> None:
         s = summary["statistics"][0]
         print(
             f"\ncharacteristic values: {s['return_period_years']:g}-year return period, "
-            f"{s['days_per_year']:g} days a year, daily maxima"
+            f"{s['days_per_year']:g} days a year, maxima of {s['block_hours']:g} h blocks"
         )
         header = [
             "sensor",

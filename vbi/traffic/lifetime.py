@@ -2,9 +2,10 @@
 static and dynamic extremes, their daily maxima, the extreme-value fits and the assessment
 DAF (:mod:`vbi.traffic.extremes`).
 
-Blocks are whole days of the stream (day ``d`` holds the events whose first truck arrives
-in [d, d + 1) days); the fraction of a day left over by a fractional ``--days`` is not a
-block, and a day without events (or whose events all failed) is left out and counted.
+Blocks are whole days of the stream by default (day ``d`` holds the events whose first
+truck arrives in [d, d + 1) days), or ``block_hours`` long; the fraction of a block left
+over at the end of the stream is not a block, and a block without events (or whose events
+all failed) is left out and counted.
 """
 
 from __future__ import annotations
@@ -47,13 +48,20 @@ def lifetime_statistics(
     distribution: str = "gumbel",
     return_period_years: float = 1000.0,
     days_per_year: float = 250.0,
+    block_hours: float = 24.0,
     bootstrap: int = 500,
     confidence: float = 0.95,
     entropy: int = 0,
 ) -> list[dict]:
-    """Per sensor and load effect: the block maxima and the assessment DAF."""
-    day = np.asarray(table.values["day"], float).astype(int)
-    n_blocks = math.floor(days + 1e-9)
+    """Per sensor and load effect: the block maxima and the assessment DAF.
+
+    Blocks are ``block_hours`` long (a day by default); a year has ``days_per_year`` days of
+    traffic, so ``days_per_year · 24 / block_hours`` blocks.
+    """
+    block = np.floor(np.asarray(table.values["t_s"], float) / (3600.0 * block_hours))
+    block = block.astype(int)
+    n_blocks = math.floor(days * 24.0 / block_hours + 1e-9)
+    per_year = days_per_year * 24.0 / block_hours
     out = []
     for k, sensor in enumerate(table.sensors):
         for j, effect in enumerate(LOAD_EFFECTS):
@@ -66,8 +74,8 @@ def lifetime_statistics(
                 "max_dynamic": float(np.nanmax(dynamic)) if np.any(~np.isnan(dynamic)) else None,
                 "blocks": n_blocks,
             }
-            ms = block_maxima(static, day, n_blocks)
-            md = block_maxima(dynamic, day, n_blocks)
+            ms = block_maxima(static, block, n_blocks)
+            md = block_maxima(dynamic, block, n_blocks)
             entry["empty_blocks"] = int(np.sum(np.isnan(ms)))
             entry["block_max_static"] = ms.tolist()
             entry["block_max_dynamic"] = md.tolist()
@@ -79,7 +87,7 @@ def lifetime_statistics(
                         md,
                         distribution,
                         return_period_years,
-                        days_per_year,
+                        per_year,
                         bootstrap,
                         confidence,
                         seed,
@@ -92,5 +100,6 @@ def lifetime_statistics(
                 entry["why_not"] = str(exc)
             entry["return_period_years"] = return_period_years
             entry["days_per_year"] = days_per_year
+            entry["block_hours"] = block_hours
             out.append(entry)
     return out

@@ -21,7 +21,8 @@ A traffic file is YAML (see ``docs/traffic.md``)::
     approach: 15.0                   # m of road before the bridge for the first truck
     solver: {dt: 2.0e-3}             # a case's solver block
     output: {sensors: [{name: midspan, x: 12.5}]}
-    statistics: {distribution: gumbel, return_period_years: 1000, days_per_year: 250}
+    statistics: {distribution: gumbel, return_period_years: 1000, days_per_year: 250,
+                 block_hours: 24}
 
 These are the checks of the data only; the classes' vehicles are checked when the fleet is
 built (:mod:`vbi.traffic.fleet`).
@@ -196,11 +197,13 @@ class LaneSpec(Spec):
 
 
 class StatisticsSpec(Spec):
-    """Lifetime statistics of the block (daily) maxima."""
+    """Lifetime statistics of the block maxima (blocks of ``block_hours`` of traffic, a day
+    by default; ``days_per_year`` days of such traffic a year)."""
 
     distribution: Literal["gumbel", "gev"] = "gumbel"
     return_period_years: Positive("years") = 1000.0
     days_per_year: Positive("days") = 250.0
+    block_hours: Positive("h") = 24.0
     bootstrap: PositiveInt = 500
     confidence: Fraction(0.5, 0.999) = 0.95
 

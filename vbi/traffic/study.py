@@ -316,7 +316,8 @@ def traffic_study(
     events = cut_events(stream, length)
     normalised = {
         "format": FORMAT,
-        "traffic": traffic.document.data,
+        # what defines the events: the statistics settings do not
+        "traffic": {k: v for k, v in traffic.document.data.items() if k != "statistics"},
         "bridge": data,
         "days": days,
         "seed": int(seed),

@@ -1,6 +1,6 @@
 """Weigh-in-motion records: read a WIM table, replay it as a stream, or fit a fleet to it.
 
-The table is CSV with a header row, one truck a row (the layout of common WIM exports, with
+The table is CSV with a header row, one truck a row, lines starting with ``#`` ignored (the layout of common WIM exports, with
 the units in the column names)::
 
     time_s,lane,speed_kmh,n_axles,w1_kg,w2_kg,w3_kg,s1_m,s2_m
@@ -27,7 +27,6 @@ from __future__ import annotations
 import csv
 import datetime as _dt
 import hashlib
-import io
 import math
 from dataclasses import dataclass
 
@@ -73,7 +72,8 @@ def read_wim(path: str, lanes: list[str], classes: list[tuple[str, int]]) -> Wim
     """Read the WIM table at ``path``; ``lanes`` the lane names, ``classes`` (name, axles)."""
     raw = read_input_bytes(path, "WIM table")
     text = raw.decode("utf-8-sig")
-    rows = list(csv.DictReader(io.StringIO(text)))
+    lines = [line for line in text.splitlines() if not line.startswith("#")]
+    rows = list(csv.DictReader(lines))
     if not rows:
         raise InputError(Problem(path, (), "no trucks (a header row and one row per truck)"))
     header = rows[0].keys()
@@ -95,7 +95,7 @@ def read_wim(path: str, lanes: list[str], classes: list[tuple[str, int]]) -> Wim
     spacings = np.full((n, max(max_axles - 1, 0)), np.nan)
     origin = None
     for r, row in enumerate(rows):
-        where = f"{path}: row {r + 2}"
+        where = f"{path}: truck {r + 1}"
         try:
             if "time_s" in row and row["time_s"] not in (None, ""):
                 time[r] = _number(row["time_s"], f"{where}, time_s")
@@ -139,26 +139,29 @@ def read_wim(path: str, lanes: list[str], classes: list[tuple[str, int]]) -> Wim
     return WimTable(time, lane, speed, cls, loads, spacings, digest)
 
 
-def _table(traffic) -> WimTable:
+def _table(traffic, path: str | None) -> WimTable:
     from pathlib import Path
 
     spec = traffic.spec
-    p = Path(spec.wim).expanduser()
-    if not p.is_absolute():
-        p = traffic.document.base_dir / p
+    if path is None:  # the traffic file's, relative to it
+        p = Path(spec.wim).expanduser()
+        if not p.is_absolute():
+            p = traffic.document.base_dir / p
+        path = str(p)
     return read_wim(
-        str(p),
+        path,
         [lane.name for lane in spec.lanes],
         [(c.name, m.n_axles) for c, m in zip(spec.fleet, traffic.classes, strict=True)],
     )
 
 
-def replay_stream(traffic, days: float | None) -> tuple[Stream, str, float]:
-    """The stream of the traffic file's WIM table: (stream, table digest, days it spans).
-
-    With ``days``, only the trucks of the first ``days`` days.
+def replay_stream(
+    traffic, days: float | None, path: str | None = None
+) -> tuple[Stream, str, float]:
+    """The stream of a WIM table (``path``, else the traffic file's ``wim``): (stream, table
+    digest, whole days it spans). With ``days``, only the trucks of the first ``days`` days.
     """
-    t = _table(traffic)
+    t = _table(traffic, path)
     span = max(1.0, math.ceil(float(np.max(t.time)) / DAY + 1e-12)) if len(t.time) else 1.0
     duration = (days if days is not None else span) * DAY
     keep = t.time < duration
