@@ -271,3 +271,25 @@ def test_a_bad_wim_row_is_one_line_with_its_row(tmp_path):
     (tmp_path / "wim.csv").write_text(WIM.replace("79.2", "fast"))
     with pytest.raises(InputError, match=r"truck 1, speed_kmh: expected a number, got 'fast'"):
         read_wim(str(tmp_path / "wim.csv"), ["east"], [("two", 2), ("three", 3)])
+
+
+def test_fit_wim_writes_a_valid_traffic_file_of_the_table(tmp_path, capsys):
+    from vbi.cli import main
+    from vbi.traffic.wim import wim_table
+
+    example = ROOT / "cases" / "traffic"
+    out = tmp_path / "fitted.yaml"
+    args = ["traffic", str(example / "two-lane-highway.yaml")]
+    assert main([*args, "--wim", str(example / "wim-example.csv"), "--fit-wim", str(out)]) == 0
+    assert "trucks fitted" in capsys.readouterr().out
+    fitted = load_traffic(out)  # a valid traffic file
+    original = load_traffic(example / "two-lane-highway.yaml")
+    table = wim_table(original, str(example / "wim-example.csv"))
+    five = next(c for c in fitted.spec.fleet if c.name == "5-axle")
+    rows = table.cls == [c.name for c in original.spec.fleet].index("5-axle")
+    assert five.speed.mean == pytest.approx(np.mean(table.speed[rows]), rel=1e-12)
+    assert five.share == pytest.approx(np.mean(rows), rel=1e-12)
+    # the example stream's speeds: normal(22, 1.5) truncated; the fit is within its error
+    assert abs(five.speed.mean - 22.0) < 4 * 1.5 / np.sqrt(rows.sum())
+    east = fitted.spec.lanes[0]
+    assert east.flow == pytest.approx(np.sum(table.lane == 0) / 2.0)  # trucks in 2 hours

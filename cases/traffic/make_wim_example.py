@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from vbi.traffic.fleet import vehicle_model
 from vbi.traffic.study import load_traffic, traffic_study
 
@@ -32,7 +34,7 @@ def main() -> None:
     for k in range(len(s)):
         model = vehicle_model(study.vehicle(k))
         loads = model.static_axle_loads(9.81) / 9.81
-        spacings = [b - a for a, b in zip(model.axle_offsets[:-1], model.axle_offsets[1:])]
+        spacings = np.diff(model.axle_offsets)
         n = len(loads)
         row = [f"{s.time[k]:.2f}", traffic.spec.lanes[int(s.lane[k])].name]
         row += [f"{3.6 * s.speed[k]:.1f}", str(n)]

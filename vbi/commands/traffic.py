@@ -21,9 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Exit 1 if any event failed or is missing.",
     )
     p.add_argument("traffic", metavar="TRAFFIC", help="traffic file (YAML)")
-    p.add_argument("--bridge", required=True, help="bridge: a library name or a file")
+    p.add_argument("--bridge", help="bridge: a library name or a file (required to run)")
     p.add_argument("--days", type=float, help="days of traffic (may be fractional)")
-    p.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="results file")
+    p.add_argument("-o", "--output", metavar="OUT.h5", help="results file (required to run)")
     p.add_argument("-j", "--jobs", type=int, metavar="N", help="workers (default: all cores)")
     p.add_argument(
         "--scheduler",
@@ -39,6 +39,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="CSV",
         help="replay this weigh-in-motion table instead of sampling trucks (the traffic "
         "file gives the lanes and the classes' vehicles)",
+    )
+    p.add_argument(
+        "--fit-wim",
+        metavar="OUT.yaml",
+        help="write the traffic file fitted to the WIM table (--wim or the file's) and exit",
     )
     p.add_argument("--batch-size", type=int, metavar="B", help="events per batch")
     p.add_argument(
@@ -89,10 +94,45 @@ def _bar(enabled: bool | None):
     return _Bar(enabled)
 
 
+def _fit_wim(args: argparse.Namespace) -> int:
+    from vbi.config import dump_yaml
+    from vbi.errors import InputError, Problem
+    from vbi.io.atomic import atomic_path
+    from vbi.traffic.study import load_traffic
+    from vbi.traffic.wim import fit_fleet, wim_table
+
+    traffic = load_traffic(args.traffic)
+    if args.wim is None and traffic.spec.wim is None:
+        raise InputError(Problem("--fit-wim", (), "needs a WIM table: --wim CSV"))
+    spec = traffic.spec
+    table = wim_table(traffic, args.wim)
+    classes = [
+        (c.name, c.model, m.n_axles) for c, m in zip(spec.fleet, traffic.classes, strict=True)
+    ]
+    fitted = fit_fleet(table, [lane.name for lane in spec.lanes], classes)
+    for lane, given in zip(fitted["lanes"], spec.lanes, strict=True):
+        lane["direction"] = given.direction
+    data = {k: v for k, v in traffic.document.data.items() if k not in ("wim", "lanes", "fleet")}
+    data["name"] = f"{spec.name}-fitted"
+    data["description"] = f"fitted to {args.wim or spec.wim} ({len(table.time)} trucks)"
+    data["lanes"], data["fleet"] = fitted["lanes"], fitted["fleet"]
+    with atomic_path(args.fit_wim) as tmp:
+        tmp.write_text(dump_yaml(data))
+    print(f"{len(table.time)} trucks fitted: {args.fit_wim}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import read_table, run_study
     from vbi.traffic.lifetime import lifetime_statistics
 
+    if args.fit_wim is not None:
+        return _fit_wim(args)
+    for flag, value in (("--bridge", args.bridge), ("-o", args.output)):
+        if value is None:
+            from vbi.errors import InputError, Problem
+
+            raise InputError(Problem(flag, (), "required to run the traffic"))
     study = _study(args)
     bar = _bar(args.progress)
     try:

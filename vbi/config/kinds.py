@@ -63,6 +63,9 @@ register_kind(
     )
 )
 register_kind(
+    Kind("traffic", lambda d: "lanes" in d and "fleet" in d, "vbi.traffic.study:check_document")
+)
+register_kind(
     Kind("case", lambda d: "bridge" in d and "vehicles" in d, "vbi.checks:check_case_document")
 )
 

@@ -1,7 +1,7 @@
 """Weigh-in-motion records: read a WIM table, replay it as a stream, or fit a fleet to it.
 
-The table is CSV with a header row, one truck a row, lines starting with ``#`` ignored (the layout of common WIM exports, with
-the units in the column names)::
+The table is CSV with a header row, one truck a row, lines starting with ``#`` ignored
+(the layout of common WIM exports, with the units in the column names)::
 
     time_s,lane,speed_kmh,n_axles,w1_kg,w2_kg,w3_kg,s1_m,s2_m
     12.40,eastbound,82.1,2,5210,9870,,5.12,
@@ -36,7 +36,7 @@ from vbi.errors import InputError, Problem
 from vbi.limits import read_input_bytes
 from vbi.traffic.stream import DAY, Stream, replay
 
-__all__ = ["WimTable", "fit_fleet", "read_wim", "replay_stream"]
+__all__ = ["WimTable", "fit_fleet", "read_wim", "replay_stream", "wim_table"]
 
 G = 9.81
 
@@ -139,7 +139,9 @@ def read_wim(path: str, lanes: list[str], classes: list[tuple[str, int]]) -> Wim
     return WimTable(time, lane, speed, cls, loads, spacings, digest)
 
 
-def _table(traffic, path: str | None) -> WimTable:
+def wim_table(traffic, path: str | None = None) -> WimTable:
+    """The WIM table at ``path`` (else the traffic file's ``wim``, relative to it), read
+    against the traffic file's lanes and classes."""
     from pathlib import Path
 
     spec = traffic.spec
@@ -161,7 +163,7 @@ def replay_stream(
     """The stream of a WIM table (``path``, else the traffic file's ``wim``): (stream, table
     digest, whole days it spans). With ``days``, only the trucks of the first ``days`` days.
     """
-    t = _table(traffic, path)
+    t = wim_table(traffic, path)
     span = max(1.0, math.ceil(float(np.max(t.time)) / DAY + 1e-12)) if len(t.time) else 1.0
     duration = (days if days is not None else span) * DAY
     keep = t.time < duration
