@@ -5,6 +5,7 @@ a killed run resumes losing and duplicating nothing, a WIM record is replayed ex
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import json
 import os
 import signal
@@ -137,9 +138,13 @@ def test_the_traffic_command_prints_the_assessment_daf(tmp_path, capsys):
     assert out["events"] == 9 and out["computed"] == 9 and out["failed"] == 0
     moment = next(s for s in out["statistics"] if s["effect"] == "moment")
     assert moment["assessment_daf"] > 1.0
-    assert main([*args[:-1], "--resume", "--json"]) == 0  # complete: nothing to compute
+    plot = [] if importlib.util.find_spec("matplotlib") is None else ["--plot", str(tmp_path / "f")]
+    assert main([*args[:-1], "--resume", "--json", *plot]) == 0  # complete: nothing to compute
     again = json.loads(capsys.readouterr().out)
     assert again["computed"] == 0 and again["already_done"] == 9
+    if plot:
+        assert (tmp_path / "f-daf-midspan-moment.png").stat().st_size > 0
+        assert (tmp_path / "f-maxima-midspan-moment.png").stat().st_size > 0
     assert main([*args[:4], "-o", str(tmp_path / "x.h5")]) == 1  # no --days
     assert "--days: required" in capsys.readouterr().err
 
@@ -157,7 +162,7 @@ def test_kill_then_resume_loses_and_duplicates_no_event(tmp_path):
     from vbi.batch.journal import journal_path, scan
 
     # 28 events a day (56 in all), each long enough for the kill to land mid-way
-    text = TRAFFIC.replace("value: 21600.0", "value: 3000.0").replace("dt: 0.01", "dt: 0.001")
+    text = TRAFFIC.replace("value: 21600.0", "value: 3000.0").replace("dt: 0.01", "dt: 0.002")
     (tmp_path / "traffic.yaml").write_text(text)
     (tmp_path / "bridge.yaml").write_text(json.dumps(BRIDGE))
     out = tmp_path / "killed.h5"

@@ -47,6 +47,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--batch-size", type=int, metavar="B", help="events per batch")
     p.add_argument(
+        "--plot",
+        metavar="PREFIX",
+        help="figures PREFIX-daf-<sensor>-<effect>.png (event DAF against the static effect) "
+        "and PREFIX-maxima-...png (block maxima on Gumbel paper); needs the plot extra",
+    )
+    p.add_argument(
         "--progress",
         action=argparse.BooleanOptionalAction,
         default=None,
@@ -184,6 +190,14 @@ def run(args: argparse.Namespace) -> int:
         "failures": [{"index": i, "error": e} for i, e in failures],
         "lost": list(report.lost),
     }
+    if args.plot is not None:
+        from vbi.plots.traffic import traffic_figures
+
+        paths = []
+        for name, fig in traffic_figures(table, statistics).items():
+            paths.append(f"{args.plot}-{name}.png")
+            fig.savefig(paths[-1])
+        summary["figures"] = paths
     if args.json:
         print_json(summary)
     else:
@@ -255,4 +269,6 @@ def _print(summary: dict, report) -> None:
         print(f"\n{len(summary['failures'])} failed events:")
         for message, count in counts.most_common(10):
             print(f"  {count} x {message}")
+    for path in summary.get("figures", []):
+        print(f"figure: {path}")
     print(f"\nresults: {report.path}")
