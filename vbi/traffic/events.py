@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vbi.traffic.stream import DAY, Stream
+from vbi.traffic.stream import Stream
 
 __all__ = ["Events", "cut_events", "vehicle_starts"]
 
@@ -85,8 +85,3 @@ def vehicle_starts(
     d = directions[stream.lane[idx]]
     starts = np.where(d > 0, -behind, bridge_length + behind)
     return starts, t0
-
-
-def event_day(stream: Stream, events: Events) -> np.ndarray:
-    """The day (block) of each event: that of its first arrival."""
-    return np.floor(stream.time[events.first] / DAY).astype(int)

@@ -127,20 +127,6 @@ class Stream:
     def __len__(self) -> int:
         return len(self.time)
 
-    def take(self, index) -> Stream:
-        """The trucks at ``index`` (a sorted index array or mask)."""
-        return Stream(
-            self.time[index],
-            self.lane[index],
-            self.cls[index],
-            self.speed[index],
-            self.gross_weight[index],
-            self.shares[index],
-            self.spacings[index],
-            self.length[index],
-            self.duration,
-        )
-
 
 def _generator(seed: int, lane: int, day: int) -> np.random.Generator:
     seq = np.random.SeedSequence((int(seed), TRAFFIC_STREAM), spawn_key=(int(lane), int(day)))

@@ -24,7 +24,7 @@ import numpy as np
 from vbi.config import Document, load_document, read_yaml, validate
 from vbi.errors import InputError, Problem
 from vbi.limits import over_limit
-from vbi.traffic.events import Events, cut_events, event_day, vehicle_starts
+from vbi.traffic.events import Events, cut_events, vehicle_starts
 from vbi.traffic.fleet import axle_count, scaled_vehicle, vehicle_model
 from vbi.traffic.spec import ClassSpec, TrafficSpec
 from vbi.traffic.stream import DAY, ClassModel, LaneModel, Stream, generate
@@ -97,6 +97,7 @@ class Traffic:
     parents: tuple[dict, ...]
     classes: tuple[ClassModel, ...]
     lanes: tuple[LaneModel, ...]
+    parent_weights: tuple[float, ...]  # N
 
 
 def traffic_from(doc: Document) -> Traffic:
@@ -113,7 +114,8 @@ def traffic_from(doc: Document) -> Traffic:
         parents.append(data)
         classes.append(_class_model(doc, k, c, data))
     lanes = tuple(_lane_model(lane) for lane in spec.lanes)
-    return Traffic(spec, doc, tuple(parents), tuple(classes), lanes)
+    weights = tuple(vehicle_model(p).gross_weight(STANDARD_GRAVITY) for p in parents)
+    return Traffic(spec, doc, tuple(parents), tuple(classes), lanes, weights)
 
 
 def load_traffic(path: str | Path) -> Traffic:
@@ -213,9 +215,7 @@ class TrafficStudy:
 
     def _weight(self, k: int) -> float:
         w = float(self.stream.gross_weight[k])
-        if math.isnan(w):
-            w = 9.81 * vehicle_model(self.traffic.parents[int(self.stream.cls[k])]).mass
-        return w
+        return self.traffic.parent_weights[int(self.stream.cls[k])] if math.isnan(w) else w
 
     def vehicle(self, k: int) -> dict:
         """The vehicle mapping of truck ``k`` of the stream."""
@@ -260,9 +260,6 @@ class TrafficStudy:
         if spec.output:
             case["output"] = json.loads(json.dumps(spec.output))
         return case
-
-    def days_of_events(self) -> np.ndarray:
-        return event_day(self.stream, self.events)
 
 
 def bridge_data(ref: str | dict) -> tuple[dict, float]:
