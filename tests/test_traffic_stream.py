@@ -208,3 +208,16 @@ def test_bad_traffic_files_name_the_key():
     bad = TRAFFIC.replace('"spacings[0]"], r: 0.6', '"spacings[3]"], r: 0.6')
     with pytest.raises(InputError, match="no such spacing"):
         traffic_from(parse_yaml(bad, "traffic.yaml"))
+
+
+def test_the_sampling_and_statistics_modules_load_no_input_layer():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; import vbi.traffic.stream, vbi.traffic.events, vbi.traffic.extremes, "
+        "vbi.traffic.distributions; print(' '.join(m for m in ('pydantic', 'ruamel', "
+        "'vbi.config', 'vbi.input') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""

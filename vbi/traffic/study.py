@@ -158,9 +158,7 @@ class TrafficStudy:
     events: Events
     normalised: dict
     digest: str
-    grid_keys: list = field(default_factory=list)
-    sweep: tuple = ()
-    random: Any = None
+    grid_keys: list = field(default_factory=list)  # none: every event is its own point
 
     # the study interface ------------------------------------------------------------
 
