@@ -298,3 +298,16 @@ def test_fit_wim_writes_a_valid_traffic_file_of_the_table(tmp_path, capsys):
     assert abs(five.speed.mean - 22.0) < 4 * 1.5 / np.sqrt(rows.sum())
     east = fitted.spec.lanes[0]
     assert east.flow == pytest.approx(np.sum(table.lane == 0) / 2.0)  # trucks in 2 hours
+
+
+def test_a_bad_solver_or_sensor_is_an_error_at_its_key_before_any_run(tmp_path):
+    from vbi.errors import InputError
+
+    bad = TRAFFIC.replace("solver: {dt: 0.01}", "solver: {dtt: 0.01}")
+    traffic = traffic_from(parse_yaml(bad, "traffic.yaml"))
+    with pytest.raises(InputError, match=r"traffic.yaml: solver.dtt: unknown key 'dtt'"):
+        traffic_study(traffic, BRIDGE, 1.0)
+    bad = TRAFFIC.replace("x: 10.0", "x: 30.0")
+    traffic = traffic_from(parse_yaml(bad, "traffic.yaml"))
+    with pytest.raises(InputError, match=r"output.sensors\[0\].x: must be on the bridge"):
+        traffic_study(traffic, BRIDGE, 1.0)

@@ -319,7 +319,7 @@ def traffic_study(
         "wim": wim_digest,
     }
     text = json.dumps(normalised, sort_keys=True, separators=(",", ":"), default=str)
-    return TrafficStudy(
+    study = TrafficStudy(
         traffic,
         data,
         length,
@@ -330,3 +330,25 @@ def traffic_study(
         normalised,
         hashlib.sha256(text.encode()).hexdigest(),
     )
+    if study.n_runs:
+        _check_event(study, 0)
+    return study
+
+
+def _check_event(study: TrafficStudy, index: int) -> None:
+    """Event ``index`` must be a valid case: the traffic file's ``road``, ``solver`` and
+    ``output`` are checked here, each problem at its key in the traffic file."""
+    from vbi.checks import case_from_document
+    from vbi.prepare import plan
+
+    doc = study.traffic.document
+    try:
+        plan(case_from_document(Document(study.case_data(index), doc.source, doc.path)))
+    except InputError as exc:
+        own = (("road",), ("solver",), ("output",))  # the traffic file's keys, as in a case
+        raise InputError(
+            doc.problem(p.path, p.message)
+            if p.path[:1] in own
+            else doc.problem((), f"event {index} is not a valid case: {p}")
+            for p in exc.problems
+        ) from None
