@@ -107,6 +107,18 @@ def _open_store(study: Study, out: Path, resume: bool, keep: str | None, overwri
     return StudyStore.create(out, study, keep, entropy, study.numeric_parameters())
 
 
+#: Runs whose cases are expanded and grouped at a time: the parent holds the cases of at
+#: most this many runs (a study of a million runs is never expanded at once), and the
+#: workers start while the parent expands the next runs.
+CASE_CHUNK = 4096
+
+
+def _chunks(study, store: StudyStore, pending: list[int], size: int):
+    """:func:`_batches` of successive chunks of :data:`CASE_CHUNK` pending runs."""
+    for lo in range(0, len(pending), CASE_CHUNK):
+        yield _batches(study, store, pending[lo : lo + CASE_CHUNK], size)
+
+
 def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
     """Tasks grouped for lockstep, sorted by speed within a group, cut into batches; and
     the runs whose case could not even be expanded (failed outcomes)."""
@@ -183,7 +195,6 @@ def run_study(
             size = batch_size or max(
                 1, min(MAX_GROUP, math.ceil(len(pending) / (4 * pool.workers)))
             )
-            batches, failed_now = _batches(study, store, pending, size)
             if on_start is not None:
                 on_start(len(pending), before, description)
 
@@ -198,16 +209,27 @@ def run_study(
                 if progress is not None:
                     progress(len(outcomes), bad)
 
-            if failed_now:
-                record(failed_now)
-            queue = iter(batches)
+            chunks = _chunks(study, store, pending, size)
+            queue: list = []
+
+            def next_batch():
+                while not queue:
+                    chunk = next(chunks, None)
+                    if chunk is None:
+                        return None
+                    batches, failed_now = chunk
+                    if failed_now:
+                        record(failed_now)
+                    queue.extend(reversed(batches))
+                return queue.pop()
+
             inflight: dict = {}
             window = 2 * pool.workers
             broken = False
 
             def fill() -> None:
                 while not broken and len(inflight) < window:
-                    batch = next(queue, None)
+                    batch = next_batch()
                     if batch is None:
                         return
                     fut = pool.executor.submit(run_batch, batch, store.keep, lockstep)
