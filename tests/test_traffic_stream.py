@@ -38,7 +38,8 @@ fleet:
     model: 5-axle-articulated
     share: 1
     gross_weight:
-      {distribution: mixture, weights: [0.3, 0.7], means: [1.6e5, 3.6e5], stds: [2.0e4, 4.0e4]}
+      {distribution: mixture, weights: [0.3, 0.7], means: [1.6e5, 3.6e5], stds: [2.0e4, 4.0e4],
+       low: 6.0e4}
     speed: {distribution: fixed, value: 20.0}
 """
 
@@ -221,3 +222,9 @@ def test_the_sampling_and_statistics_modules_load_no_input_layer():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == ""
+
+
+def test_a_gross_weight_that_may_fall_below_the_unsprung_weight_is_refused():
+    bad = TRAFFIC.replace("low: 8.0e4, high: 2.2e5", "high: 2.2e5")
+    with pytest.raises(InputError, match=r"fleet\[0\]\.gross_weight: must stay above .* 17658 N"):
+        traffic_from(parse_yaml(bad, "traffic.yaml"))

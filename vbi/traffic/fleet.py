@@ -35,7 +35,15 @@ import numpy as np
 
 from vbi.errors import InputError, Problem
 
-__all__ = ["axle_count", "scaled_vehicle", "vehicle_model"]
+__all__ = ["axle_count", "scaled_vehicle", "unsprung_weight", "vehicle_model"]
+
+
+def unsprung_weight(data: dict, g: float = 9.81) -> float:
+    """The weight of a vehicle mapping's unsprung masses [N] (0 for the limiting kinds)."""
+    if data.get("kind") not in ("rigid", "quarter-car", "articulated"):
+        return 0.0
+    bodies = [data["tractor"]] + ([data["trailer"]] if "trailer" in data else [])
+    return g * sum(float(a.get("unsprung_mass", 0.0)) for b in bodies for a in b["axles"])
 
 
 def vehicle_model(data: dict):
@@ -104,12 +112,15 @@ def _bodies(data: dict, model) -> list[tuple[str, np.ndarray, np.ndarray]]:
 
 
 def _axle_loads(model, w: np.ndarray) -> np.ndarray:
-    """Static axle loads [N] under generalised downward weights ``w`` [N] (rigid road)."""
+    """Static axle loads [N] under generalised downward weights ``w`` [N] (rigid road);
+    ``w`` (n,) or (n, k): k load cases solved at once, loads (n_axles,) or (n_axles, k)."""
     free = model._free()
-    z = np.zeros(model.n_dofs)
+    w = np.asarray(w, float)
+    z = np.zeros((model.n_dofs, *w.shape[1:]))
     z[free] = np.linalg.solve(model.K[np.ix_(free, free)], -w[free])
-    wheels = -model.tyre_k * (model.wheel_map @ z)
-    return np.bincount(model.wheel_axle, wheels, minlength=model.n_axles)
+    wheels = -model.tyre_k.reshape(-1, *([1] * (w.ndim - 1))) * (model.wheel_map @ z)
+    one_hot = np.eye(model.n_axles)[model.wheel_axle]  # (n_wheels, n_axles)
+    return one_hot.T @ wheels
 
 
 def _fit(data: dict, model, gross: float, target: np.ndarray | None, g: float):
@@ -128,10 +139,7 @@ def _fit(data: dict, model, gross: float, target: np.ndarray | None, g: float):
     if target is None:
         scale = rest / (g * sum(masses))
         return [m * g * scale for m in masses], [0.0] * len(masses)
-    cols = []
-    for _, gv, gp in bodies:
-        cols += [_axle_loads(model, gv), _axle_loads(model, gp)]
-    A = np.column_stack(cols)
+    A = _axle_loads(model, np.column_stack([v for _, gv, gp in bodies for v in (gv, gp)]))
     n = A.shape[1]
     c = np.zeros(n)
     c[0::2] = 1.0  # Σ axle loads = Σ body weights
@@ -195,7 +203,10 @@ def scaled_vehicle(
         return data
     model = vehicle_model(data)
     target = None if shares is None else gross_weight * np.asarray(shares, float)
-    weights, shifts = _fit(data, model, float(gross_weight), target, g)
+    try:
+        weights, shifts = _fit(data, model, float(gross_weight), target, g)
+    except ValueError as exc:
+        raise InputError(Problem(name, (), str(exc))) from None
     keys = ["tractor", "trailer"][: len(weights)]
     for key, weight, shift in zip(keys, weights, shifts, strict=True):
         body = data[key]

@@ -25,7 +25,7 @@ from vbi.config import Document, load_document, read_yaml, validate
 from vbi.errors import InputError, Problem
 from vbi.limits import over_limit
 from vbi.traffic.events import Events, cut_events, vehicle_starts
-from vbi.traffic.fleet import axle_count, scaled_vehicle, vehicle_model
+from vbi.traffic.fleet import axle_count, scaled_vehicle, unsprung_weight, vehicle_model
 from vbi.traffic.spec import ClassSpec, TrafficSpec
 from vbi.traffic.stream import DAY, ClassModel, LaneModel, Stream, generate
 from vbi.vehicle.model import STANDARD_GRAVITY
@@ -60,6 +60,16 @@ def _class_model(doc: Document, k: int, c: ClassSpec, parent: dict) -> ClassMode
             (*at, "axle_shares", "mean"),
             f"{len(c.axle_shares.mean)} shares for the {n} axles of its model",
         )
+    floor = unsprung_weight(parent)
+    if c.gross_weight is not None:
+        m = c.gross_weight.marginal()
+        low = m.params["value"] if m.kind == "fixed" else m.low
+        if low is None or low <= floor:
+            raise doc.error(
+                (*at, "gross_weight"),
+                f"must stay above the model's unsprung weight {floor:.6g} N: give 'low' "
+                f"(N) above it (got {'none' if low is None else f'{low:.6g}'})",
+            )
     corr = _correlation(c)
     if np.min(np.linalg.eigvalsh(corr)) <= 0:
         raise doc.error((*at, "correlation"), "the correlations are not positive definite")
