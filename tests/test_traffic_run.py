@@ -311,3 +311,10 @@ def test_a_bad_solver_or_sensor_is_an_error_at_its_key_before_any_run(tmp_path):
     traffic = traffic_from(parse_yaml(bad, "traffic.yaml"))
     with pytest.raises(InputError, match=r"output.sensors\[0\].x: must be on the bridge"):
         traffic_study(traffic, BRIDGE, 1.0)
+
+
+def test_a_modal_library_bridge_keeps_its_mode_file(tmp_path):
+    """Other bridge kinds: the events of a modal bridge find the mode file of its bridge file."""
+    traffic = traffic_from(parse_yaml(TRAFFIC.replace("x: 10.0", "x: 12.5"), "traffic.yaml"))
+    study = traffic_study(traffic, "two-girder-deck", 1.0)  # the first event is checked
+    assert Path(study.case_data(0)["bridge"]["file"]).is_file()

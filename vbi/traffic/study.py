@@ -281,6 +281,10 @@ def bridge_data(ref: str | dict) -> tuple[dict, float]:
         doc = Document(ref, "<bridge>")
     spec = checked_bridge_spec(doc)
     data = dict(doc.data)
+    for key in ("file", "of"):  # files named relative to the bridge file (a modal bridge)
+        ref = data.get(key)
+        if isinstance(ref, str) and doc.path is not None and (doc.base_dir / ref).is_file():
+            data[key] = str((doc.base_dir / ref).resolve())
     data.setdefault("name", Path(doc.source).stem if doc.path is not None else "bridge")
     return data, float(build_bridge(spec).length)
 
