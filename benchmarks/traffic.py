@@ -5,8 +5,8 @@ each way, five classes, ISO 8608 class A road, dt = 2 ms) over ``ss-25m`` (the f
 40-element beam). Every event is a coupled (Lagrange) crossing of all its trucks; its
 static twin is the reducer's static reference of the same run. Measured:
 
-* the parent's work: the stream and the events (once), each event's case (its trucks'
-  vehicles scaled from their parents), per event;
+* the parent's work: the stream and the events (once), each event's recipe (the case
+  without its vehicles; the workers scale the trucks' vehicles), per event;
 * a sample of events run alone in this process, one BLAS thread (per-event CPU time by
   the number of trucks on the bridge, and per time step; CPU time, not wall time, so that
   a shared machine does not inflate it; the wall time is printed beside it);
@@ -54,6 +54,10 @@ def main() -> None:
     n_events = study.n_runs
     sizes = study.events.sizes()
 
+    t = time.process_time()
+    for i in range(min(200, n_events)):
+        study.event_case(i)
+    expand_s = (time.process_time() - t) / min(200, n_events)
     rng = np.random.default_rng(0)
     pick = sorted(rng.choice(n_events, size=min(args.sample, n_events), replace=False))
     multi = [i for i in np.flatnonzero(sizes > 1)[:5] if i not in pick]
@@ -66,7 +70,7 @@ def main() -> None:
     walls = []
     for i in pick:
         t, c = time.perf_counter(), time.process_time()
-        (out,) = run_batch([RunTask(i, cases[i], "bench", None, study.seed)])
+        (out,) = run_batch([RunTask(i, cases[i], "bench", None, study.seed, study.expand)])
         wall = time.process_time() - c  # CPU time: robust on a shared machine
         walls.append(time.perf_counter() - t)
         assert out.ok, out.error
@@ -85,6 +89,7 @@ def main() -> None:
         "events_by_trucks": {int(k): int(np.sum(sizes == k)) for k in np.unique(sizes)},
         "stream_and_events_s": stream_s,
         "parent_case_per_event_s": case_s,
+        "worker_vehicle_scaling_per_event_s": expand_s,
         "event_cost_by_trucks_s": mean_by_size,
         "mean_event_cost_s": per_event,
         "mean_event_wall_s": float(np.mean(walls)),

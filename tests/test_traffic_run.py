@@ -71,7 +71,7 @@ def _single(study, index: int):
     """Event ``index`` run alone, as ``vbi run`` runs a case file, with the event's seed."""
     from vbi.checks import case_from_document
 
-    doc = parse_yaml(dump_yaml(study.case_data(index)), "event.yaml")
+    doc = parse_yaml(dump_yaml(study.event_case(index)), "event.yaml")
     return vbi.simulate(case_from_document(doc), seed=run_seed(study.seed, index))
 
 
@@ -317,4 +317,4 @@ def test_a_modal_library_bridge_keeps_its_mode_file(tmp_path):
     """Other bridge kinds: the events of a modal bridge find the mode file of its bridge file."""
     traffic = traffic_from(parse_yaml(TRAFFIC.replace("x: 10.0", "x: 12.5"), "traffic.yaml"))
     study = traffic_study(traffic, "two-girder-deck", 1.0)  # the first event is checked
-    assert Path(study.case_data(0)["bridge"]["file"]).is_file()
+    assert Path(study.event_case(0)["bridge"]["file"]).is_file()

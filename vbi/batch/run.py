@@ -132,7 +132,7 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
         except InputError as exc:
             failed.append(Outcome(i, "; ".join(str(p) for p in exc.problems)))
             continue
-        task = RunTask(i, data, study.base.source, path, store.entropy)
+        task = RunTask(i, data, study.base.source, path, store.entropy, study.expand)
         groups.setdefault(_group_key(data), []).append(task)
     batches, rest = [], []
     for tasks in groups.values():

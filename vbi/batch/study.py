@@ -231,6 +231,9 @@ class Study:
     normalised: dict
     digest: str
 
+    #: A study file's ``case_data`` is the case itself (see :class:`vbi.batch.RunTask`).
+    expand = None
+
     @property
     def n_grid(self) -> int:
         return math.prod(len(v) for _, _, v in self.sweep)

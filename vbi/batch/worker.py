@@ -48,6 +48,10 @@ class RunTask:
         The base case file, against which relative paths (road files) resolve.
     entropy : int
         The study seed; the run's road seed is its child ``index``.
+    expand : str or None
+        ``"module:function"`` that turns ``case`` into the run's case in the worker (a
+        study whose cases are costly to build ships their recipe; None: ``case`` is the
+        case).
     """
 
     index: int
@@ -55,6 +59,7 @@ class RunTask:
     source: str
     path: str | None
     entropy: int
+    expand: str | None = None
 
 
 @dataclass(frozen=True)
@@ -108,7 +113,13 @@ def _case(task: RunTask, builder=None):
         from vbi.batch.cases import CaseBuilder
 
         builder = CaseBuilder()
-    return builder.build(task.case, task.source, task.path)
+    data = task.case
+    if task.expand is not None:
+        import importlib
+
+        module, _, function = task.expand.partition(":")
+        data = getattr(importlib.import_module(module), function)(data)
+    return builder.build(data, task.source, task.path)
 
 
 def _sensor_histories(results) -> dict:

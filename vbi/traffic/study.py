@@ -225,24 +225,34 @@ class TrafficStudy:
         w = float(self.stream.gross_weight[k])
         return self.traffic.parent_weights[int(self.stream.cls[k])] if math.isnan(w) else w
 
-    def vehicle(self, k: int) -> dict:
-        """The vehicle mapping of truck ``k`` of the stream."""
+    #: The batch workers turn :meth:`case_data` (an event's recipe) into its case: the
+    #: trucks' vehicles are scaled there, in parallel, not in the parent.
+    expand = "vbi.traffic.study:expand_event"
+
+    def _truck(self, k: int) -> dict:
+        """The recipe of truck ``k``'s vehicle (plain data)."""
         s = self.stream
         c = int(s.cls[k])
         n = self.traffic.classes[c].n_axles
         w = float(s.gross_weight[k])
         shares = s.shares[k, :n]
-        return scaled_vehicle(
-            self.traffic.parents[c],
-            None if math.isnan(w) else w,
-            None if np.isnan(shares).any() else shares,
-            s.spacings[k, : n - 1],
-            f"{self.traffic.spec.fleet[c].name}-{k}",
-            STANDARD_GRAVITY,
-        )
+        return {
+            "parent": c,
+            "gross_weight": None if math.isnan(w) else w,
+            "shares": None if np.isnan(shares).any() else shares.tolist(),
+            "spacings": s.spacings[k, : n - 1].tolist(),
+            "name": f"{self.traffic.spec.fleet[c].name}-{k}",
+        }
+
+    def vehicle(self, k: int) -> dict:
+        """The vehicle mapping of truck ``k`` of the stream."""
+        truck = self._truck(k)
+        return _vehicle(truck, self.traffic.parents[truck["parent"]])
 
     def case_data(self, index: int, entropy: int | None = None, cache: dict | None = None) -> dict:
-        """The case of event ``index`` as plain data (bridge and vehicles inline)."""
+        """The recipe of event ``index``: the case without its vehicles' models, the
+        trucks' sampled values and their classes' parents (:func:`expand_event` makes the
+        case)."""
         spec = self.traffic.spec
         trucks = self.events.trucks(index)
         directions = np.array([lane.direction for lane in self.traffic.lanes])
@@ -251,7 +261,7 @@ class TrafficStudy:
         )
         vehicles = [
             {
-                "model": self.vehicle(k),
+                "truck": self._truck(k),
                 "speed": float(self.stream.speed[k]),
                 "start": float(x),
                 "direction": int(directions[self.stream.lane[k]]),
@@ -267,7 +277,38 @@ class TrafficStudy:
         }
         if spec.output:
             case["output"] = json.loads(json.dumps(spec.output))
-        return case
+        used = sorted({v["truck"]["parent"] for v in vehicles})
+        return {"case": case, "parents": {str(c): self.traffic.parents[c] for c in used}}
+
+    def event_case(self, index: int) -> dict:
+        """The case of event ``index`` as plain data (bridge and vehicles inline)."""
+        return expand_event(self.case_data(index))
+
+
+def _vehicle(truck: dict, parent: dict) -> dict:
+    shares = truck["shares"]
+    return scaled_vehicle(
+        parent,
+        truck["gross_weight"],
+        None if shares is None else np.asarray(shares, float),
+        np.asarray(truck["spacings"], float),
+        truck["name"],
+        STANDARD_GRAVITY,
+    )
+
+
+def expand_event(recipe: dict) -> dict:
+    """The case of an event's recipe (:meth:`TrafficStudy.case_data`): each truck's vehicle
+    scaled from its class's parent (:func:`vbi.traffic.fleet.scaled_vehicle`)."""
+    case = dict(recipe["case"])
+    case["vehicles"] = [
+        {
+            "model": _vehicle(v["truck"], recipe["parents"][str(v["truck"]["parent"])]),
+            **{k: v[k] for k in ("speed", "start", "direction")},
+        }
+        for v in recipe["case"]["vehicles"]
+    ]
+    return case
 
 
 def bridge_data(ref: str | dict) -> tuple[dict, float]:
@@ -357,7 +398,7 @@ def _check_event(study: TrafficStudy, index: int) -> None:
 
     doc = study.traffic.document
     try:
-        plan(case_from_document(Document(study.case_data(index), doc.source, doc.path)))
+        plan(case_from_document(Document(study.event_case(index), doc.source, doc.path)))
     except InputError as exc:
         own = (("road",), ("solver",), ("output",))  # the traffic file's keys, as in a case
         raise InputError(
