@@ -29,8 +29,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scheduler",
         default="local",
         metavar="WHERE",
-        help="local (a process pool), dask://HOST:PORT or dask-local",
+        help="local (a process pool), dask://HOST:PORT, dask+tls://HOST:PORT or dask-local",
     )
+    p.add_argument("--tls-ca-file", metavar="CA.pem", help="CA of a dask+tls:// scheduler")
+    p.add_argument("--tls-cert", metavar="CERT.pem", help="client certificate (dask+tls://)")
+    p.add_argument("--tls-key", metavar="KEY.pem", help="client key (dask+tls://)")
     p.add_argument("--resume", action="store_true", help="compute only the events OUT.h5 lacks")
     p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument("--seed", type=int, help="stream seed (overrides the traffic file's)")
@@ -74,6 +77,19 @@ def _seed_of_file(path: str) -> int | None:
 
 
 def _study(args: argparse.Namespace):
+    """The traffic study, with the digests of every file it reads (a resume refuses a study
+    whose inputs changed)."""
+    import dataclasses
+
+    from vbi.batch.study import input_digests
+    from vbi.limits import recording_inputs
+
+    with recording_inputs() as read:
+        study = _read_study(args)
+    return dataclasses.replace(study, inputs=input_digests(study.document, read))
+
+
+def _read_study(args: argparse.Namespace):
     from pathlib import Path
 
     from vbi.errors import InputError, Problem
@@ -130,6 +146,7 @@ def _fit_wim(args: argparse.Namespace) -> int:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.batch import read_table, run_study
+    from vbi.batch.executors import TLSFiles
     from vbi.traffic.lifetime import lifetime_statistics
 
     if args.fit_wim is not None:
@@ -152,6 +169,7 @@ def run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=bar.update,
             on_start=bar.start,
+            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
         )
     finally:
         bar.close()
@@ -189,6 +207,7 @@ def run(args: argparse.Namespace) -> int:
         "statistics": statistics,
         "failures": [{"index": i, "error": e} for i, e in failures],
         "lost": list(report.lost),
+        "error": report.error or None,
     }
     if args.plot is not None:
         from vbi.plots.traffic import traffic_figures
@@ -202,8 +221,12 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         _print(summary, report)
+    for note in report.notes:
+        print(f"warning: {note}", file=sys.stderr)
     for reason in report.lost:
         print(f"error: events lost with a worker: {reason}", file=sys.stderr)
+    if report.error:
+        print(f"error: {report.error}", file=sys.stderr)
     if report.interrupted or report.not_computed:
         print(
             f"error: {report.not_computed} events not computed"
@@ -214,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if report.interrupted:
         return 130
-    return 0 if not failures and not report.not_computed else 1
+    return 0 if not failures and not report.not_computed and not report.error else 1
 
 
 def _print(summary: dict, report) -> None:

@@ -169,6 +169,7 @@ class TrafficStudy:
     normalised: dict
     digest: str
     grid_keys: list = field(default_factory=list)  # none: every event is its own point
+    inputs: dict = field(default_factory=dict)  # file read -> SHA-256 (see vbi.batch.Study)
 
     # the study interface ------------------------------------------------------------
 
