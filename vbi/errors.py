@@ -7,6 +7,15 @@ from dataclasses import dataclass
 
 Path = tuple[str | int, ...]
 
+#: The distribution's name on PyPI (``pip install vbi-sim``); the import package and the
+#: command stay ``vbi`` (the name ``vbi`` on PyPI belongs to an unrelated project).
+DISTRIBUTION = "vbi-sim"
+
+
+def install_hint(extra: str) -> str:
+    """The command that installs an optional extra: ``pip install 'vbi-sim[plot]'``."""
+    return f"pip install '{DISTRIBUTION}[{extra}]'"
+
 
 def format_path(path: Sequence[str | int]) -> str:
     """Render a key path the way a user writes it: ``vehicles[0].axles[2].tyre.k``."""
@@ -65,6 +74,14 @@ class InputError(Exception):
     ) -> InputError:
         """Shorthand for an error with one problem."""
         return cls(Problem(source, tuple(path), message, line))
+
+
+class UsageError(InputError):
+    """A command-line option used wrongly (an unknown ``--coupling``, a malformed ``--set``).
+
+    An :class:`InputError` (the API raises it to the same callers), but the CLI exits with
+    status 2, the status of a usage error, instead of 1.
+    """
 
 
 class RunError(Exception):

@@ -17,7 +17,7 @@ authenticates both ends. The address is checked in full (scheme, host name or IP
 port 1-65535) before anything connects.
 
 ``local`` with one worker runs the batches in this process (no pool to start). Dask is an
-optional extra (``pip install 'vbi[dask]'``), imported only when asked for.
+optional extra (``pip install 'vbi-sim[dask]'``), imported only when asked for.
 
 A local pool never outlives its batch: when the block that uses it raises (or is
 interrupted), pending batches are cancelled and the worker processes terminated; and every
@@ -40,7 +40,7 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 
 __all__ = [
     "InlineExecutor",
@@ -182,7 +182,7 @@ _EXPECTED = "expected local, dask-local, dask://HOST:PORT or dask+tls://HOST:POR
 
 
 def _bad_scheduler(text: str, why: str) -> InputError:
-    return InputError(Problem("--scheduler", (), f"{why}; {_EXPECTED}, got {text!r}"))
+    return UsageError(Problem("--scheduler", (), f"{why}; {_EXPECTED}, got {text!r}"))
 
 
 def _check_host(text: str, host: str) -> str:
@@ -223,7 +223,7 @@ def _security(distributed, address: str, tls: TLSFiles | None):
     """The ``distributed.Security`` of a connection to ``address``."""
     if not address.startswith("tls://"):
         if tls:
-            raise InputError(
+            raise UsageError(
                 Problem(
                     "--tls-ca-file",
                     (),
@@ -257,7 +257,7 @@ def _require_dask():
                 "--scheduler",
                 (),
                 "Dask is not installed; the Dask schedulers need the dask extra: "
-                "pip install 'vbi[dask]'",
+                "pip install 'vbi-sim[dask]'",
             )
         ) from None
     return distributed
@@ -277,9 +277,9 @@ def check_scheduler(scheduler: str, jobs: int | None, tls: TLSFiles | None = Non
     them."""
     kind, address = parse_scheduler(scheduler)
     if jobs is not None and jobs < 1:
-        raise InputError(Problem("-j", (), f"must be a positive number of workers, got {jobs}"))
+        raise UsageError(Problem("-j", (), f"must be a positive number of workers, got {jobs}"))
     if tls and kind != "dask":
-        raise InputError(Problem("--tls-ca-file", (), "TLS files are for dask+tls:// only"))
+        raise UsageError(Problem("--tls-ca-file", (), "TLS files are for dask+tls:// only"))
     if kind != "local":
         distributed = _require_dask()
         if address is not None:

@@ -7,6 +7,8 @@ each kind to the module that draws it, so that ``vbi plot FILE`` serves crossing
 
     FIGURES: dict[str, str]                      # figure name -> one-line description
     figures(path, what) -> dict[str, Figure]     # the requested figures of the file
+                                                 # (what=None: every one with something
+                                                 # to show)
 
 matplotlib is imported only when a figure is drawn; figures are made without pyplot, so
 drawing never changes the interactive backend of the calling program.
@@ -21,7 +23,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from vbi.errors import InputError, Problem
+from vbi.errors import InputError, Problem, UsageError
 
 __all__ = ["FIGSIZE", "PLOTTERS", "new_figure", "plot_file", "plotter", "require_matplotlib"]
 
@@ -42,21 +44,22 @@ def require_matplotlib() -> ModuleType:
             Problem(
                 "matplotlib",
                 (),
-                "not installed; plots need the plot extra: pip install 'vbi[plot]'",
+                "not installed; plots need the plot extra: pip install 'vbi-sim[plot]'",
             )
         ) from None
     return matplotlib
 
 
-def new_figure(rows: int = 1, sharex: bool = False) -> tuple[Any, list[Any]]:
-    """A :class:`matplotlib.figure.Figure` on an Agg canvas with ``rows`` stacked axes."""
+def new_figure(rows: int = 1, sharex: bool = False, cols: int = 1) -> tuple[Any, list[Any]]:
+    """A :class:`matplotlib.figure.Figure` on an Agg canvas with ``rows`` x ``cols`` axes
+    (listed row by row)."""
     require_matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=FIGSIZE, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)[:, 0]
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False).ravel()
     for ax in axes:
         ax.grid(True, alpha=0.3)
     return fig, list(axes)
@@ -116,7 +119,7 @@ def plot_file(
     names = list(what) if what else list(module.FIGURES)
     unknown = [n for n in names if n not in module.FIGURES]
     if unknown:
-        raise InputError(
+        raise UsageError(
             Problem(
                 "--what",
                 (),
@@ -124,9 +127,11 @@ def plot_file(
             )
         )
     names = list(dict.fromkeys(names))
+    _check_formats(_targets(Path(path), names, _path(out)))
+    # without --what, each plotter draws the figures that have something to show
+    figures = module.figures(path, names if what else None)
+    names = list(figures)
     targets = _targets(Path(path), names, _path(out))
-    _check_formats(targets)
-    figures = module.figures(path, names)
     written = []
     for name, target in zip(names, targets, strict=True):
         target.parent.mkdir(parents=True, exist_ok=True)
