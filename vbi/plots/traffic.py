@@ -12,6 +12,7 @@ import numpy as np
 
 from vbi.batch.stats import StudyTable
 from vbi.plots import new_figure
+from vbi.plots.crossing import LEGEND
 from vbi.traffic.extremes import Fit
 from vbi.traffic.lifetime import event_effects
 
@@ -31,9 +32,9 @@ def _daf_figure(table: StudyTable, sensor: str, effect: str):
         label = f"{k} truck" + ("s" if k > 1 else "")
         ax.scatter(static[pick] * scale, dynamic[pick] / static[pick], s=6, label=label)
     ax.axhline(1.0, color="0.5", lw=0.8)
-    ax.set_xlabel(f"static {effect} at {sensor} [{unit}]")
+    ax.set_xlabel(f"static {effect} at {sensor} ({unit})")
     ax.set_ylabel("event DAF")
-    ax.legend(loc="upper right")
+    ax.legend(**LEGEND)
     return fig
 
 
@@ -55,12 +56,12 @@ def _paper_figure(entry: dict, effect: str):
     ax.set_xlabel(
         f"Gumbel reduced variate -ln(-ln p); dashed: {entry['return_period_years']:g} years"
     )
-    ax.set_ylabel(f"block maximum {effect} at {entry['sensor']} [{unit}]")
+    ax.set_ylabel(f"block maximum {effect} at {entry['sensor']} ({unit})")
     ax.set_title(
         f"assessment DAF {entry['assessment_daf']:.3f} "
         f"({100 * entry['confidence']:g} %: {entry['ci'][0]:.3f} to {entry['ci'][1]:.3f})"
     )
-    ax.legend(loc="upper left")
+    ax.legend(**LEGEND)
     return fig
 
 
