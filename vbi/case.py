@@ -51,7 +51,12 @@ from vbi.input import (
     road_spec_from,
     vehicle_spec_from,
 )
-from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.spec import Between, Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+
+#: Largest gravitational acceleration a case may give (m/s²): far beyond any planet (limiting
+#: models use large values: a light vehicle under a large g is a moving force) and far from
+#: where a static load of vehicle masses within double precision overflows.
+MAX_GRAVITY = 1e10
 
 __all__ = [
     "Case",
@@ -185,7 +190,7 @@ class OutputSpec(Spec):
         Store the full histories in single precision.
     """
 
-    sensors: tuple[SensorSpec, ...] | None = None
+    sensors: Annotated[tuple[SensorSpec, ...], Field(min_length=1)] | None = None
     file: str | None = None
     every: PositiveInt = 1
     float32: bool = False
@@ -243,7 +248,7 @@ class CaseFileSpec(Spec):
     bridge: str | dict[str, Any]
     vehicles: Annotated[tuple[VehicleEntrySpec, ...], Field(min_length=1)]
     road: dict[str, Any] | None = None
-    gravity: Positive("m/s^2") = 9.81
+    gravity: Between(0.0, MAX_GRAVITY, "m/s^2") = 9.81
     solver: SolverSpec = SolverSpec()
     output: OutputSpec = OutputSpec()
 
@@ -300,8 +305,7 @@ def _inline_reference(doc: Document, data: Any, path: tuple) -> Any:
     """If ``path`` runs through a bridge or vehicle reference, inline the referenced file."""
     for ref_path, kind in [(("bridge",), "bridge")] + [
         (("vehicles", i, "model"), "vehicle")
-        for i in range(len(data.get("vehicles") or []))
-        if isinstance(data.get("vehicles"), list)
+        for i in range(len(data["vehicles"]) if isinstance(data.get("vehicles"), list) else 0)
     ]:
         if len(path) > len(ref_path) and tuple(path[: len(ref_path)]) == ref_path:
             try:
@@ -380,7 +384,8 @@ def _part_problems(doc: Document, bridge_spec, vehicle_spec) -> tuple[Problem, .
     checks = []
     if isinstance(data.get("bridge"), str | dict):
         checks.append(lambda: bridge_spec(doc, data["bridge"]))
-    for i, entry in enumerate(data.get("vehicles") or []):
+    vehicles = data.get("vehicles")
+    for i, entry in enumerate(vehicles if isinstance(vehicles, list) else []):
         if isinstance(entry, dict) and isinstance(entry.get("model"), str | dict):
             checks.append(lambda i=i, model=entry["model"]: vehicle_spec(doc, i, model))
     if isinstance(data.get("road"), dict):

@@ -40,7 +40,7 @@ from collections.abc import Iterator
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass
 
-from vbi.errors import InputError, Problem, UsageError
+from vbi.errors import InputError, Problem, UsageError, excerpt
 
 __all__ = [
     "InlineExecutor",
@@ -182,7 +182,7 @@ _EXPECTED = "expected local, dask-local, dask://HOST:PORT or dask+tls://HOST:POR
 
 
 def _bad_scheduler(text: str, why: str) -> InputError:
-    return UsageError(Problem("--scheduler", (), f"{why}; {_EXPECTED}, got {text!r}"))
+    return UsageError(Problem("--scheduler", (), f"{why}; {_EXPECTED}, got {excerpt(text)}"))
 
 
 def _check_host(text: str, host: str) -> str:

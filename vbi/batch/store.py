@@ -65,6 +65,7 @@ from vbi.io.atomic import (
     stale_temporaries,
 )
 from vbi.io.h5util import dataset, stamp, string_dataset, to_json
+from vbi.io.reader import damaged_file_errors
 
 __all__ = [
     "FORMAT",
@@ -245,7 +246,8 @@ class StudyStore:
         jpath = journal_path(path)
         journal = scan(jpath)
         try:
-            attrs, rows = _check_readable(path)
+            with damaged_file_errors(path, "study results file"):
+                attrs, rows = _check_readable(path)
         except InputError:
             if journal is None:
                 raise
@@ -256,7 +258,8 @@ class StudyStore:
             if same and journal.closed == rows == len(journal.indices):
                 return cls._reopen(path, Journal(jpath), rows)
             if not same:  # no journal (an older vbi), or another file's: journal the rows
-                return cls._journal_rows(path, attrs)
+                with damaged_file_errors(path, "study results file"):
+                    return cls._journal_rows(path, attrs)
         else:
             _check_journal_identity(path, study, keep, journal.header)
         ensure_space(path.parent, 2 * jpath.stat().st_size, path)
