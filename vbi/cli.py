@@ -25,6 +25,7 @@ COMMANDS: tuple[str, ...] = (
     "run",
     "compare",
     "batch",
+    "traffic",
     "plot",
     "export",
     "modes",

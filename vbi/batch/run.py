@@ -21,7 +21,7 @@ from pathlib import Path
 from vbi.batch.executors import TLSFiles, check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
 from vbi.batch.store import StudyStore, stale_files
-from vbi.batch.study import Choice, Study
+from vbi.batch.study import Study
 from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, run_batch
 from vbi.errors import InputError, Problem
 from vbi.io.lock import output_lock
@@ -79,19 +79,6 @@ class StudyReport:
         )
 
 
-def _numeric(study: Study) -> dict[str, bool]:
-    out = {}
-    for key, _, values in study.sweep:
-        out[key] = all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
-    if study.random is not None:
-        for key, dist in study.random.keys.items():
-            number = not isinstance(dist, Choice) or all(
-                isinstance(v, int | float) and not isinstance(v, bool) for v in dist.values
-            )
-            out[key] = out.get(key, True) and number
-    return out
-
-
 def _group_key(data: dict) -> str:
     """Equal for runs that may march in lockstep (the worker checks the built systems)."""
     rest = {k: v for k, v in data.items() if k not in ("name", "description", "road")}
@@ -127,7 +114,19 @@ def _open_store(study: Study, out: Path, resume: bool, keep: str | None, overwri
     if keep not in KEEP:
         raise InputError(Problem("--keep", (), f"expected one of {', '.join(KEEP)}, got {keep!r}"))
     entropy = study.seed if study.seed is not None else fresh_entropy()
-    return StudyStore.create(out, study, keep, entropy, _numeric(study))
+    return StudyStore.create(out, study, keep, entropy, study.numeric_parameters())
+
+
+#: Runs whose cases are expanded and grouped at a time: the parent holds the cases of at
+#: most this many runs (a study of a million runs is never expanded at once), and the
+#: workers start while the parent expands the next runs.
+CASE_CHUNK = 4096
+
+
+def _chunks(study, store: StudyStore, pending: list[int], size: int):
+    """:func:`_batches` of successive chunks of :data:`CASE_CHUNK` pending runs."""
+    for lo in range(0, len(pending), CASE_CHUNK):
+        yield _batches(study, store, pending[lo : lo + CASE_CHUNK], size)
 
 
 def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
@@ -143,12 +142,17 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
         except InputError as exc:
             failed.append(Outcome(i, "; ".join(str(p) for p in exc.problems)))
             continue
-        task = RunTask(i, data, study.base.source, path, store.entropy)
+        task = RunTask(i, data, study.base.source, path, store.entropy, study.expand)
         groups.setdefault(_group_key(data), []).append(task)
-    batches = []
+    batches, rest = [], []
     for tasks in groups.values():
         tasks.sort(key=lambda t: (-_speed(t.case), t.index))
-        batches.extend(tasks[k : k + size] for k in range(0, len(tasks), size))
+        full = len(tasks) - len(tasks) % size
+        batches.extend(tasks[k : k + size] for k in range(0, full, size))
+        rest.extend(tasks[full:])
+    # the remainders of the groups (and groups of one: runs that share nothing, such as
+    # the events of a traffic stream) share batches
+    batches.extend(rest[k : k + size] for k in range(0, len(rest), size))
     return batches, failed
 
 
@@ -221,7 +225,6 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
             size = batch_size or max(
                 1, min(MAX_GROUP, math.ceil(len(pending) / (4 * pool.workers)))
             )
-            batches, failed_now = _batches(study, store, pending, size)
             if on_start is not None:
                 on_start(len(pending), before, description)
 
@@ -242,16 +245,27 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
                 if progress is not None:
                     progress(len(outcomes), bad)
 
-            if failed_now:
-                record(failed_now)
-            queue = iter(batches)
+            chunks = _chunks(study, store, pending, size)
+            queue: list = []
+
+            def next_batch():
+                while not queue:
+                    chunk = next(chunks, None)
+                    if chunk is None:
+                        return None
+                    batches, failed_now = chunk
+                    if failed_now:
+                        record(failed_now)
+                    queue.extend(reversed(batches))
+                return queue.pop()
+
             inflight: dict = {}
             window = 2 * pool.workers
             broken = False
 
             def fill() -> None:
                 while not broken and len(inflight) < window:
-                    batch = next(queue, None)
+                    batch = next_batch()
                     if batch is None:
                         return
                     fut = pool.executor.submit(run_batch, batch, store.keep, lockstep)

@@ -337,6 +337,9 @@ class Study:
     digest: str
     inputs: dict[str, str] = dataclasses.field(default_factory=dict)
 
+    #: A study file's ``case_data`` is the case itself (see :class:`vbi.batch.RunTask`).
+    expand = None
+
     @property
     def n_grid(self) -> int:
         return math.prod(len(v) for _, _, v in self.sweep)
@@ -383,6 +386,19 @@ class Study:
             return {}
         rng = draw_generator(entropy, d)
         return {key: dist.draw(rng) for key, dist in self.random.keys.items()}
+
+    def numeric_parameters(self) -> dict[str, bool]:
+        """Per parameter: whether every value it takes is a number (stored as float)."""
+
+        def number(v: Any) -> bool:
+            return isinstance(v, int | float) and not isinstance(v, bool)
+
+        out = {key: all(number(v) for v in values) for key, _, values in self.sweep}
+        if self.random is not None:
+            for key, dist in self.random.keys.items():
+                num = not isinstance(dist, Choice) or all(number(v) for v in dist.values)
+                out[key] = out.get(key, True) and num
+        return out
 
     def values(self, index: int, entropy: int) -> dict[str, Any]:
         """The swept and drawn values of run ``index`` (key as written → value)."""
