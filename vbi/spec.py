@@ -41,6 +41,7 @@ class Spec(BaseModel):
         populate_by_name=True,
         arbitrary_types_allowed=False,
         validate_default=False,
+        defer_build=True,
     )
 
 
