@@ -454,3 +454,28 @@ def test_a_surface_deck_keeps_its_mesh_through_the_results_file(tmp_path):
     assert len(lines) == len(np.unique(np.round(back.mesh_points[:, 1], 3))) > 1
     for idx in lines:
         assert np.all(np.diff(back.envelope.x[idx]) >= 0)
+
+
+def test_sensors_across_an_imported_deck_read_the_surface_at_their_y():
+    """Sensors at y on a mode-file surface: the two-girder deck is symmetric, so with the 3D
+    truck on its centre line (smooth road) mirror sensors read the same deflection, and with
+    the truck 0.6 m toward +y the sensor on that side reads more (the field is read at the
+    sensor's y, not on the centre line)."""
+    import vbi
+
+    sensors = (
+        "output.sensors=[{name: right, x: 10.0, y: -1.0}, {name: left, x: 10.0, y: 1.0},"
+        " {name: centre, x: 10.0}]"
+    )
+    common = ["road={profile: smooth}", "solver.dt=0.004", sensors]
+    path = str(Path(__file__).parent.parent / "cases" / "3d-truck-two-girder-modes.yaml")
+
+    def peaks(lane):
+        r = vbi.simulate(vbi.load_case(path, [f"bridge.lane={lane}", *common]))
+        return {s.name: float(np.abs(s.deflection).max()) for s in r.sensors}
+
+    centred = peaks(0.0)
+    assert centred["left"] == pytest.approx(centred["right"], rel=1e-5)
+    off = peaks(0.6)
+    assert off["left"] > 1.1 * off["right"]
+    assert off["right"] < off["centre"] < off["left"]
