@@ -250,6 +250,10 @@ def test_batch_options(cases, capsys):
         assert code == 2 and err[-1].startswith("vbi batch: error: argument"), err
     code, err = cli(capsys, "batch", study, "-o", "x.h5", "--batch-size", "-5")
     assert code == 2
+    traffic = str(ROOT / "cases" / "traffic" / "two-lane-highway.yaml")
+    for option in (["-j", "0"], ["--batch-size", "0"]):  # vbi traffic shares the engine's options
+        code, err = cli(capsys, "traffic", traffic, "--bridge", "ss-25m", "-o", "t.h5", *option)
+        assert code == 2 and err[-1].startswith("vbi traffic: error: argument"), err
     err = one_error(capsys, "batch", study, "-o", "no/such/dir/out.h5")
     assert "folder 'no/such/dir' does not exist" in err
     code, err = cli(capsys, "batch", study, "-o", "x.h5", "--scheduler", "dask://a:b:c:1")

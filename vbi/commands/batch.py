@@ -19,6 +19,24 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("study", metavar="STUDY", help="study file (YAML)")
     p.add_argument("-o", "--output", metavar="OUT.h5", required=True, help="study results file")
+    add_engine_arguments(p, "runs")
+    p.add_argument(
+        "--keep",
+        choices=("summary", "sensors", "histories"),
+        help="per run: the table row only (default), plus sensor histories, plus full "
+        "crossing files in OUT.runs/",
+    )
+    p.add_argument(
+        "--no-lockstep", action="store_true", help="march every run alone (for comparison)"
+    )
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.set_defaults(func=run)
+
+
+def add_engine_arguments(p: argparse.ArgumentParser, runs: str) -> None:
+    """The options of the batch engine that every command running a study shares
+    (``vbi batch``, ``vbi traffic``): workers, scheduler and TLS, resume and overwrite,
+    batch size, progress bar. ``runs`` names what is run (runs, events)."""
     p.add_argument("-j", "--jobs", type=_jobs, metavar="N", help="workers (default: all cores)")
     p.add_argument(
         "--scheduler",
@@ -31,19 +49,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--tls-ca-file", metavar="CA.pem", help="CA of a dask+tls:// scheduler")
     p.add_argument("--tls-cert", metavar="CERT.pem", help="client certificate (dask+tls://)")
     p.add_argument("--tls-key", metavar="KEY.pem", help="client key (dask+tls://)")
-    p.add_argument("--resume", action="store_true", help="compute only the runs OUT.h5 lacks")
+    p.add_argument("--resume", action="store_true", help=f"compute only the {runs} OUT.h5 lacks")
     p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument(
-        "--keep",
-        choices=("summary", "sensors", "histories"),
-        help="per run: the table row only (default), plus sensor histories, plus full "
-        "crossing files in OUT.runs/",
-    )
-    p.add_argument(
-        "--batch-size", type=_batch_size, metavar="B", help="runs per batch (default: auto)"
-    )
-    p.add_argument(
-        "--no-lockstep", action="store_true", help="march every run alone (for comparison)"
+        "--batch-size", type=_batch_size, metavar="B", help=f"{runs} per batch (default: auto)"
     )
     p.add_argument(
         "--progress",
@@ -51,8 +60,55 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="progress bar on stderr (default: when stderr is a terminal)",
     )
-    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    p.set_defaults(func=run)
+
+
+def run_engine(study, args: argparse.Namespace, **options):
+    """Run ``study`` into ``args.output`` with the engine options of
+    :func:`add_engine_arguments` (and ``options`` of :func:`vbi.batch.run_study`), under a
+    progress bar; the :class:`~vbi.batch.run.StudyReport`."""
+    from vbi.batch import run_study
+    from vbi.batch.executors import TLSFiles
+
+    bar = _Bar(args.progress)
+    try:
+        return run_study(
+            study,
+            args.output,
+            jobs=args.jobs,
+            scheduler=args.scheduler,
+            resume=args.resume,
+            batch_size=args.batch_size,
+            overwrite=args.overwrite,
+            progress=bar.update,
+            on_start=bar.start,
+            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
+            **options,
+        )
+    finally:
+        bar.close()
+
+
+def report_summary(report, failures: list[tuple[int, str]]) -> dict:
+    """The fields of a study's JSON summary that come from the engine's report."""
+    return {
+        "output_file": str(report.path),
+        "already_done": report.before,
+        "computed": report.computed,
+        "failed": len(failures),
+        "not_computed": report.not_computed,
+        "interrupted": report.interrupted,
+        "wall_s": report.wall_s,
+        "workers": report.workers,
+    }
+
+
+def report_tail(report, failures: list[tuple[int, str]]) -> dict:
+    """The failures, lost runs and early stop of a study's JSON summary."""
+    return {
+        "failures": [{"index": i, "error": e} for i, e in failures],
+        "lost": list(report.lost),
+        "error": report.error or None,
+    }
 
 
 #: Most worker processes ``-j`` may ask for (each is a Python process with its own memory).
@@ -140,49 +196,23 @@ def _print_failures(failures: list[tuple[int, str]]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbi.batch import daf_statistics, load_study, read_table, run_study
-    from vbi.batch.executors import TLSFiles, parse_scheduler
+    from vbi.batch import daf_statistics, load_study, read_table
+    from vbi.batch.executors import parse_scheduler
     from vbi.limits import check_output_path
 
     parse_scheduler(args.scheduler)  # a usage error (exit 2) before the study is read
     study = load_study(args.study)
     check_output_path(args.output, "study results file")
-    bar = _Bar(args.progress)
-    try:
-        report = run_study(
-            study,
-            args.output,
-            jobs=args.jobs,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            keep=args.keep,
-            batch_size=args.batch_size,
-            lockstep=not args.no_lockstep,
-            overwrite=args.overwrite,
-            progress=bar.update,
-            on_start=bar.start,
-            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
-        )
-    finally:
-        bar.close()
+    report = run_engine(study, args, keep=args.keep, lockstep=not args.no_lockstep)
     table = read_table(report.path)
     stats = daf_statistics(table)
     failures = table.failures()
     summary = {
         "study": study.name,
-        "output_file": str(report.path),
         "runs": report.n_runs,
-        "already_done": report.before,
-        "computed": report.computed,
-        "failed": len(failures),
-        "not_computed": report.not_computed,
-        "interrupted": report.interrupted,
-        "wall_s": report.wall_s,
-        "workers": report.workers,
+        **report_summary(report, failures),
         "statistics": stats,
-        "failures": [{"index": i, "error": e} for i, e in failures],
-        "lost": list(report.lost),
-        "error": report.error or None,
+        **report_tail(report, failures),
     }
     if args.json:
         print_json(summary)

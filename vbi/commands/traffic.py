@@ -8,6 +8,7 @@ import sys
 from collections import Counter
 
 from vbi.commands._common import format_table, print_json
+from vbi.commands.batch import add_engine_arguments, report_summary, report_tail, run_engine
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -24,18 +25,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--bridge", help="bridge: a library name or a file (required to run)")
     p.add_argument("--days", type=float, help="days of traffic (may be fractional)")
     p.add_argument("-o", "--output", metavar="OUT.h5", help="results file (required to run)")
-    p.add_argument("-j", "--jobs", type=int, metavar="N", help="workers (default: all cores)")
-    p.add_argument(
-        "--scheduler",
-        default="local",
-        metavar="WHERE",
-        help="local (a process pool), dask://HOST:PORT, dask+tls://HOST:PORT or dask-local",
-    )
-    p.add_argument("--tls-ca-file", metavar="CA.pem", help="CA of a dask+tls:// scheduler")
-    p.add_argument("--tls-cert", metavar="CERT.pem", help="client certificate (dask+tls://)")
-    p.add_argument("--tls-key", metavar="KEY.pem", help="client key (dask+tls://)")
-    p.add_argument("--resume", action="store_true", help="compute only the events OUT.h5 lacks")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUT.h5")
     p.add_argument("--seed", type=int, help="stream seed (overrides the traffic file's)")
     p.add_argument(
         "--wim",
@@ -48,19 +37,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="OUT.yaml",
         help="write the traffic file fitted to the WIM table (--wim or the file's) and exit",
     )
-    p.add_argument("--batch-size", type=int, metavar="B", help="events per batch")
     p.add_argument(
         "--plot",
         metavar="PREFIX",
         help="figures PREFIX-daf-<sensor>-<effect>.png (event DAF against the static effect) "
         "and PREFIX-maxima-...png (block maxima on Gumbel paper); needs the plot extra",
     )
-    p.add_argument(
-        "--progress",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="progress bar on stderr (default: when stderr is a terminal)",
-    )
+    add_engine_arguments(p, "events")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(func=run)
 
@@ -110,12 +93,6 @@ def _read_study(args: argparse.Namespace):
     return traffic_study(traffic, args.bridge, days, seed, stream, digest)
 
 
-def _bar(enabled: bool | None):
-    from vbi.commands.batch import _Bar
-
-    return _Bar(enabled)
-
-
 def _fit_wim(args: argparse.Namespace) -> int:
     from vbi.config import dump_yaml
     from vbi.errors import InputError, Problem
@@ -145,8 +122,9 @@ def _fit_wim(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vbi.batch import read_table, run_study
-    from vbi.batch.executors import TLSFiles
+    from vbi.batch import read_table
+    from vbi.batch.executors import parse_scheduler
+    from vbi.limits import check_output_path
     from vbi.traffic.lifetime import lifetime_statistics
 
     if args.fit_wim is not None:
@@ -156,23 +134,10 @@ def run(args: argparse.Namespace) -> int:
             from vbi.errors import InputError, Problem
 
             raise InputError(Problem(flag, (), "required to run the traffic"))
+    parse_scheduler(args.scheduler)  # a usage error (exit 2) before the traffic is read
     study = _study(args)
-    bar = _bar(args.progress)
-    try:
-        report = run_study(
-            study,
-            args.output,
-            jobs=args.jobs,
-            scheduler=args.scheduler,
-            resume=args.resume,
-            batch_size=args.batch_size,
-            overwrite=args.overwrite,
-            progress=bar.update,
-            on_start=bar.start,
-            tls=TLSFiles(args.tls_ca_file, args.tls_cert, args.tls_key),
-        )
-    finally:
-        bar.close()
+    check_output_path(args.output, "traffic results file")
+    report = run_engine(study, args)
     table = read_table(report.path)
     s = study.traffic.spec.statistics
     statistics = lifetime_statistics(
@@ -196,18 +161,9 @@ def run(args: argparse.Namespace) -> int:
         "trucks": len(study.stream),
         "events": study.n_runs,
         "events_by_trucks": {str(k): v for k, v in sorted(sizes.items())},
-        "output_file": str(report.path),
-        "already_done": report.before,
-        "computed": report.computed,
-        "failed": len(failures),
-        "not_computed": report.not_computed,
-        "interrupted": report.interrupted,
-        "wall_s": report.wall_s,
-        "workers": report.workers,
+        **report_summary(report, failures),
         "statistics": statistics,
-        "failures": [{"index": i, "error": e} for i, e in failures],
-        "lost": list(report.lost),
-        "error": report.error or None,
+        **report_tail(report, failures),
     }
     if args.plot is not None:
         from vbi.plots.traffic import traffic_figures
