@@ -66,12 +66,14 @@ def columns(table: StudyTable) -> dict[str, np.ndarray]:
 def assert_same_tables(a: StudyTable, b: StudyTable) -> None:
     """Equal to round-off: 1e-10 relative, except the bridge accelerations, which the march
     itself amplifies round-off into at ~1e-9 (see test_batch_lockstep: a solo run moves that
-    much when its input changes by 1e-15); 1e-7 is two orders above that."""
+    much when its input changes by 1e-15); 1e-7 is two orders above that. Shear extremes sit at
+    the jump under a wheel, where a force's position in the element decides V(x⁺): 1e-9."""
     np.testing.assert_array_equal(a.index, b.index)
     np.testing.assert_array_equal(a.status, b.status)
     cb = columns(b)
     for key, values in columns(a).items():
         rtol = 1e-7 if key.endswith("acceleration_max") else 1e-10
+        rtol = 1e-9 if "shear_" in key else rtol
         np.testing.assert_allclose(values, cb[key], rtol=rtol, err_msg=key)
 
 
@@ -122,7 +124,7 @@ def test_seeds_do_not_depend_on_workers_order_or_batching(reference, tmp_path):
 def test_statistics_per_grid_point(reference):
     _, table, _ = reference
     stats = daf_statistics(table)
-    assert len(stats) == 6 * 2 * 2 * 2  # points x sensors x quantities
+    assert len(stats) == 6 * 2 * 2 * 3  # points x sensors x quantities (deflection, moment, shear)
     first = stats[0]
     assert first["point"] == {"vehicles[0].speed": 10.0, "road.class": "A"}
     rows = [
@@ -397,7 +399,8 @@ def test_plot_draws_daf_against_speed_with_bands_and_histograms(reference, tmp_p
     assert all(p.stat().st_size > 10_000 for p in written)
     fig = figures(d / "ref.h5", ["daf"])["daf"]
     top = fig.axes[0]
-    assert top.get_xlabel() == "" and fig.axes[1].get_xlabel() == "vehicle 1 speed (m/s)"
+    assert top.get_xlabel() == "" and fig.axes[-1].get_xlabel() == "vehicle 1 speed (m/s)"
+    assert [ax.get_ylabel() for ax in fig.axes][2] == "DAF of the shear force"
     median = next(ln for ln in top.lines if ln.get_label() == "mid, road class A")
     stats = [
         s
@@ -411,3 +414,33 @@ def test_plot_draws_daf_against_speed_with_bands_and_histograms(reference, tmp_p
     assert np.ptp(shift) < 1e-12 and 0 < abs(shift[0]) <= 0.2 * 5.0
     np.testing.assert_allclose(median.get_ydata(), [s["p50"] for s in stats])
     assert len(top.collections) == 4  # one percentile range (error bars) per line
+
+
+def test_a_study_file_without_shear_columns_reads_and_resumes(reference, tmp_path):
+    """A study file of a vbi before the shear columns: read, summarised (deflection and
+    moment only) and resumed; the resumed runs get the shear columns, the earlier rows NaN."""
+    import shutil
+
+    study, table, d = reference
+    old = tmp_path / "old.h5"
+    shutil.copy(d / "ref.h5", old)
+    with h5py.File(old, "r+") as f:
+        for g in f["runs"]["sensors"].values():
+            for col in ("shear_daf", "shear_dynamic", "shear_static"):
+                del g[col]
+        f["runs"].attrs["rows"] = 40  # the last 8 runs not yet written
+    before = read_table(old)
+    assert {s["quantity"] for s in daf_statistics(before)} == {"deflection", "moment"}
+    report = run_study(study, old, jobs=1, resume=True)
+    assert report.ok and report.computed == 8
+    after = read_table(old)
+    for sensor, cols in after.sensors.items():
+        shear = cols["shear_daf"]
+        resumed = np.isfinite(shear)  # the table is in run order, the file in finishing order
+        assert resumed.sum() == 8
+        np.testing.assert_allclose(
+            shear[resumed], table.sensors[sensor]["shear_daf"][resumed], rtol=1e-9
+        )
+        np.testing.assert_allclose(
+            cols["moment_daf"], table.sensors[sensor]["moment_daf"], rtol=1e-10
+        )

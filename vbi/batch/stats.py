@@ -27,7 +27,7 @@ __all__ = ["PERCENTILES", "QUANTITIES", "StudyTable", "daf_statistics", "read_ta
 PERCENTILES = (5.0, 50.0, 95.0)
 
 #: DAF columns of each sensor: quantity name -> column.
-QUANTITIES = {"deflection": "deflection_daf", "moment": "moment_daf"}
+QUANTITIES = {"deflection": "deflection_daf", "moment": "moment_daf", "shear": "shear_daf"}
 
 
 def _text(value: Any) -> str:
@@ -175,6 +175,8 @@ def daf_statistics(table: StudyTable) -> list[dict[str, Any]]:
         ok = table.ok[rows_a]
         for sensor, cols in table.sensors.items():
             for quantity, col in QUANTITIES.items():
+                if col not in cols:  # a study file of an earlier vbi (no shear columns)
+                    continue
                 x = cols[col][rows_a][ok]
                 if not np.isfinite(x).any():
                     continue

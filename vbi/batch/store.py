@@ -11,7 +11,8 @@ Layout (``kind = "study"``; every dataset has a ``units`` attribute)::
       lockstep, lift_off, warnings, summary (JSON of vbi run --json), history_file
       parameters/<key>   the swept and drawn values (float, or JSON text)
       sensors/<name>/    deflection_daf, deflection_dynamic, deflection_static, moment_daf,
-                         moment_dynamic, moment_static, acceleration_max
+                         moment_dynamic, moment_static, shear_daf, shear_dynamic,
+                         shear_static, acceleration_max
       contact/           min, max (N, over every wheel on the bridge), min_ratio, max_ratio
                          (over wheels, of the force over its static load)
     /sensor_histories/<index>/   with --keep sensors: time, the sensor quantities, forces
@@ -107,6 +108,9 @@ _SENSOR: dict[str, tuple[tuple[str, str], str, str]] = {
     "moment_daf": (("moment", "daf"), "1", "DAF of the bending moment"),
     "moment_dynamic": (("moment", "dynamic_extreme_nm"), "N m", "dynamic extreme"),
     "moment_static": (("moment", "static_extreme_nm"), "N m", "static extreme"),
+    "shear_daf": (("shear", "daf"), "1", "DAF of the shear force"),
+    "shear_dynamic": (("shear", "dynamic_extreme_n"), "N", "dynamic extreme"),
+    "shear_static": (("shear", "static_extreme_n"), "N", "static extreme"),
     "acceleration_max": (("acceleration", "max_abs_m_s2"), "m/s^2", "max |acceleration|"),
 }
 
@@ -474,7 +478,9 @@ def _sensor_columns(group: h5py.Group, records: Sequence[dict], lo: int, hi: int
             for col, (_, units, text) in _SENSOR.items():
                 _column(g, col, np.float64, units, text, hi)
         g = group[key]
-        for col in _SENSOR:
+        for col, (_, units, text) in _SENSOR.items():
+            if col not in g:  # a study file of an earlier vbi resumed: the column from here on
+                _column(g, col, np.float64, units, text, hi)
             g[col][lo:hi] = [r["sensors"].get(name, {}).get(col, np.nan) for r in records]
 
 
@@ -517,7 +523,9 @@ def _read_back(f: h5py.File, rows: int) -> Iterable[dict]:
     contact = {name: column(runs["contact"][name]) for name in _CONTACT}
     params = {_text(ds.attrs["key"]): column(ds) for ds in runs["parameters"].values()}
     sensors = {
-        _text(g.attrs["name"]): {col: column(g[col]) for col in _SENSOR}
+        _text(g.attrs["name"]): {
+            col: column(g[col]) if col in g else [np.nan] * rows for col in _SENSOR
+        }
         for g in runs["sensors"].values()
     }
     histories = f.get("sensor_histories")

@@ -33,7 +33,11 @@ FIGURES: dict[str, str] = {
 #: Lines drawn at most per axis (the rest would not be readable).
 MAX_LINES = 12
 
-_LABEL = {"deflection": "DAF of the deflection", "moment": "DAF of the bending moment"}
+_LABEL = {
+    "deflection": "DAF of the deflection",
+    "moment": "DAF of the bending moment",
+    "shear": "DAF of the shear force",
+}
 
 
 def _numeric(table: StudyTable, key: str) -> bool:
@@ -198,7 +202,7 @@ def figures(path: str | os.PathLike, what: Sequence[str] | None) -> dict[str, An
     table = read_table(path)
     out = {}
     for name in what if what is not None else FIGURES:
-        fig, axes = new_figure(2)
+        fig, axes = new_figure(len(QUANTITIES))
         _DRAW[name](table, fig, axes)
         out[name] = fig
     return out
