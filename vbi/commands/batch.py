@@ -241,17 +241,24 @@ def run(args: argparse.Namespace) -> int:
         if failures:
             _print_failures(failures)
         print(f"\nresults: {report.path}")
+    return report_exit(report, failures, "runs", f"vbi batch {args.study} -o {args.output}")
+
+
+def report_exit(report, failures: list, runs: str, command: str) -> int:
+    """Print a study's warnings and what stopped it on stderr; the exit status (130 when
+    interrupted, 1 when a run failed or is missing, else 0). ``command`` is the one that
+    completes the study with ``--resume``."""
     for note in report.notes:
         print(f"warning: {note}", file=sys.stderr)
     for reason in report.lost:
-        print(f"error: runs lost with a worker: {reason}", file=sys.stderr)
+        print(f"error: {runs} lost with a worker: {reason}", file=sys.stderr)
     if report.error:
         print(f"error: {report.error}", file=sys.stderr)
     if report.interrupted or report.not_computed:
         print(
-            f"error: {report.not_computed} runs not computed"
+            f"error: {report.not_computed} {runs} not computed"
             + (" (interrupted)" if report.interrupted else "")
-            + f"; complete them with: vbi batch {args.study} -o {args.output} --resume",
+            + f"; complete them with: {command} --resume",
             file=sys.stderr,
         )
     if report.interrupted:

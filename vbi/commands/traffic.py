@@ -4,11 +4,16 @@ bridge, event by event, and the lifetime statistics (assessment DAF)."""
 from __future__ import annotations
 
 import argparse
-import sys
 from collections import Counter
 
 from vbi.commands._common import format_table, print_json
-from vbi.commands.batch import add_engine_arguments, report_summary, report_tail, run_engine
+from vbi.commands.batch import (
+    add_engine_arguments,
+    report_exit,
+    report_summary,
+    report_tail,
+    run_engine,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -177,23 +182,8 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         _print(summary, report)
-    for note in report.notes:
-        print(f"warning: {note}", file=sys.stderr)
-    for reason in report.lost:
-        print(f"error: events lost with a worker: {reason}", file=sys.stderr)
-    if report.error:
-        print(f"error: {report.error}", file=sys.stderr)
-    if report.interrupted or report.not_computed:
-        print(
-            f"error: {report.not_computed} events not computed"
-            + (" (interrupted)" if report.interrupted else "")
-            + f"; complete them with: vbi traffic {args.traffic} --bridge {args.bridge} "
-            f"--days {study.days:g} -o {args.output} --resume",
-            file=sys.stderr,
-        )
-    if report.interrupted:
-        return 130
-    return 0 if not failures and not report.not_computed and not report.error else 1
+    command = f"vbi traffic {args.traffic} --bridge {args.bridge} --days {study.days:g} "
+    return report_exit(report, failures, "events", command + f"-o {args.output}")
 
 
 def _print(summary: dict, report) -> None:

@@ -71,8 +71,9 @@ def _march_forces(
             if dense:
                 np.matmul(R[:nb], prev.reshape(-1), out=q1)
                 q1 -= solver.inverse[:, dflat_all[k]] @ f_all[k - lo]
-                if blend:
-                    q1 -= blend * (solver.inverse @ _nodal(c, k - 1, lam_hist[j - 1], nb))
+                if blend:  # the previous forces, gathered at their DOFs like this step's
+                    previous = (c.w[k - 1] * lam_hist[j - 1][:, None]).reshape(-1)
+                    q1 -= blend * (solver.inverse[:, dflat_all[k - 1]] @ previous)
             else:
                 fb = np.zeros(nb)
                 np.add.at(fb, dflat_all[k], -f_all[k - lo])

@@ -54,6 +54,7 @@ __all__ = [
     "RayleighDamping",
     "Section",
     "Segment",
+    "Spans",
 ]
 
 #: Elements per span when neither ``elements_per_span`` nor ``element_length`` is given.
@@ -173,6 +174,10 @@ def _spans(value: Any) -> Any:
     return value
 
 
+#: Span lengths (m) of a bridge of any kind, left to right: at least one.
+Spans = Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
+
+
 class BeamSpec(Spec):
     """A beam bridge: spans, supports, mesh density, section, damping and damage (SI units).
 
@@ -185,7 +190,7 @@ class BeamSpec(Spec):
     kind: Literal["beam"] = "beam"
     name: str | None = None
     description: str = ""
-    spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
+    spans: Spans
     supports: tuple[Support, ...]
     elements_per_span: PositiveInt | None = None
     element_length: Positive("m") | None = None

@@ -29,9 +29,9 @@ from __future__ import annotations
 import itertools
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BeforeValidator, Discriminator, Field, Tag, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
-from vbi.input.bridge import DampingInput
+from vbi.input.bridge import DampingInput, Spans
 from vbi.input.deck import Lane, check_lanes
 from vbi.input.supports import Support
 from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
@@ -95,12 +95,6 @@ EndSupports = Annotated[
 ]
 
 
-def _spans(value: Any) -> Any:
-    if isinstance(value, list | tuple) and not value:
-        raise bad("expected at least one span length (m), got an empty list")
-    return value
-
-
 class GrillageSpec(Spec):
     """A grillage deck (SI units); see the module docstring for the YAML form."""
 
@@ -108,7 +102,7 @@ class GrillageSpec(Spec):
     name: str | None = None
     description: str = ""
     source: str = ""
-    spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
+    spans: Spans
     supports: tuple[EndSupports, ...]
     elements_per_span: PositiveInt = 16
     girders: Annotated[tuple[GirderSpec, ...], Field(min_length=1)]

@@ -33,7 +33,7 @@ from pydantic import (
     model_validator,
 )
 
-from vbi.input.bridge import DampingInput
+from vbi.input.bridge import DampingInput, Spans
 from vbi.input.deck import Lane, check_lanes
 from vbi.spec import Fraction, NonNegative, Positive, PositiveInt, Spec, bad
 
@@ -105,12 +105,6 @@ def _pair(value: Any) -> Any:
     return [value, value] if isinstance(value, str) else value
 
 
-def _spans(value: Any) -> Any:
-    if isinstance(value, list | tuple) and not value:
-        raise bad("expected at least one span length (m), got an empty list")
-    return value
-
-
 class PlateSpec(Spec):
     """A rectangular plate deck (SI units); see the module docstring for the YAML form."""
 
@@ -118,7 +112,7 @@ class PlateSpec(Spec):
     name: str | None = None
     description: str = ""
     source: str = ""
-    spans: Annotated[tuple[Positive("m"), ...], BeforeValidator(_spans)]
+    spans: Spans
     width: Positive("m")
     supports: tuple[Edge, ...]
     sides: Annotated[
