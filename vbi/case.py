@@ -237,6 +237,9 @@ class VehicleEntrySpec(Spec):
         The centre line's position across a deck (m, positive left).
     tracks : float or None
         A 2D vehicle's wheel tracks this far apart (m), half the tyre on each.
+    road_lane : int
+        The road lane (from 1) whose surface the wheels ride: every road lane is its own
+        realisation of the case's road (lane 1 the road of its seed; :mod:`vbi.road.lanes`).
     """
 
     model: str | dict[str, Any]
@@ -247,6 +250,7 @@ class VehicleEntrySpec(Spec):
     lane: PositiveInt | None = None
     y: Finite("m") | None = None
     tracks: Positive("m") | None = None
+    road_lane: PositiveInt = 1
 
     @model_validator(mode="after")
     def _one_position(self):
@@ -301,6 +305,7 @@ class CaseVehicle:
     lane: int | None = None  # a lane of the bridge (from 1), or
     y: float | None = None  # the centre line's lateral position (m, positive left)
     tracks: float | None = None  # a 2D vehicle's wheels shared over two tracks (m apart)
+    road_lane: int = 1  # the road lane (from 1) whose surface its wheels ride
 
 
 @dataclass(frozen=True)
@@ -480,6 +485,7 @@ def case_from_document(
                     entry.lane,
                     entry.y,
                     entry.tracks,
+                    entry.road_lane,
                 )
             )
         except InputError as exc:

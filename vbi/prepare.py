@@ -431,14 +431,16 @@ def _wheel_range(models, motions, t_end: float) -> tuple[float, float]:
 
 def _road(case: Case, models, motions, t_end: float, length: float, seed):
     """The road over every wheel path from t = 0 to t_end (with 1 m to spare each side)."""
-    from vbi.road import RoadExtent, build_road
+    from vbi.road import RoadExtent
+    from vbi.road.lanes import build_lane_road
 
     doc = case.document
     lo, hi = _wheel_range(models, motions, t_end)
     n_tracks = 2 if any(m.dimensions == 3 for m in models) else 1
     extent = RoadExtent(lo - 1.0, hi + 1.0, 0.0, length, n_tracks)
+    n_lanes = max(v.road_lane for v in case.vehicles)
     try:
-        road = build_road(case.road, extent, seed=seed, base_dir=doc.base_dir)
+        road = build_lane_road(case.road, extent, n_lanes, seed=seed, base_dir=doc.base_dir)
     except InputError as exc:  # name the case key too: the road a case asked for
         raise InputError(
             doc.problem(("road",), f"cannot build the road: {p}") for p in exc.problems
@@ -509,6 +511,7 @@ def plan(case: Case, *, seed=None) -> Plan:
         Every check of the case, at its key path.
     """
     from vbi.bridge.registry import build_bridge
+    from vbi.road.lanes import lane_track
 
     _check_solver(case)
     doc = case.document
@@ -534,10 +537,15 @@ def plan(case: Case, *, seed=None) -> Plan:
     lo, hi = _wheel_range(models, motions, t[-1])
     if lo < road.x_start or hi > road.x_end:  # the last step passes t_end by up to dt
         road, _ = _road(case, models, motions, t[-1], length, seed)
-    # a 2D vehicle and every left wheel run on track 0, right wheels on track 1
+    # a 2D vehicle and every left wheel run on track 0 of its road lane, right wheels on 1
+    per_lane = road.tracks_per_lane or road.n_tracks
     tracks = [
-        np.minimum([0 if s in (None, "left") else 1 for s in m.wheel_side], road.n_tracks - 1)
-        for m in models
+        lane_track(
+            case.vehicles[i].road_lane,
+            np.minimum([0 if s in (None, "left") else 1 for s in m.wheel_side], per_lane - 1),
+            per_lane,
+        )
+        for m, i in zip(models, entry_of, strict=True)
     ]
     x = _wheel_x(t, motions, models)
     try:  # the check the road makes when the contact history evaluates it

@@ -36,12 +36,15 @@ class Road:
     Attributes
     ----------
     n_tracks : int
-        1, or 2 (track 0 left, track 1 right).
+        1, or 2 (track 0 left, track 1 right); with road lanes (:mod:`vbi.road.lanes`)
+        ``tracks_per_lane`` per lane, lane after lane.
     x_start, x_end : float
         The range (m) where the road is defined.
     seed_entropy : int or None
         The integer every random profile derives from (record it with results); None for a
         deterministic road.
+    tracks_per_lane : int or None
+        Tracks of each road lane; None: one lane of ``n_tracks``.
     """
 
     n_tracks: int
@@ -49,6 +52,12 @@ class Road:
     x_end: float
     seed_entropy: int | None
     surfaces: tuple[Surface, ...] = field(repr=False)
+    tracks_per_lane: int | None = None
+
+    @property
+    def n_lanes(self) -> int:
+        """Road lanes (:mod:`vbi.road.lanes`): 1 unless built with more."""
+        return self.n_tracks // (self.tracks_per_lane or self.n_tracks)
 
     def elevation(self, x, track=0) -> np.ndarray:
         """Elevation r (m, positive up) at positions x (m) on ``track``.
@@ -91,9 +100,16 @@ class Road:
             raise ValueError(f"track must be an integer (0 left, 1 right), got {track!r}")
         if tracks.size and (tracks.min() < 0 or tracks.max() >= self.n_tracks):
             bad = tracks.min() if tracks.min() < 0 else tracks.max()
+            per = self.tracks_per_lane or self.n_tracks
             raise ValueError(
                 f"no road track {bad}: this road has {self.n_tracks} track(s)"
-                + (" (0 left, 1 right)" if self.n_tracks == 2 else " (track 0)")
+                + (
+                    f" ({self.n_lanes} lanes of {per})"
+                    if self.n_lanes > 1
+                    else " (0 left, 1 right)"
+                    if self.n_tracks == 2
+                    else " (track 0)"
+                )
             )
         return tracks
 

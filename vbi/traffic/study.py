@@ -32,8 +32,8 @@ from vbi.vehicle.model import STANDARD_GRAVITY
 
 __all__ = ["FORMAT", "TrafficStudy", "check_document", "load_traffic", "traffic_study"]
 
-#: Version of the normalised form that the digest is taken of.
-FORMAT = 1
+#: Version of the normalised form that the digest is taken of (2: a road per lane).
+FORMAT = 2
 
 #: Parameters recorded per event (numeric ones first).
 PARAMETERS = ("day", "t_s", "n_trucks", "gross_weight_n", "trucks")
@@ -266,6 +266,7 @@ class TrafficStudy:
                 "speed": float(self.stream.speed[k]),
                 "start": float(x),
                 "direction": int(directions[self.stream.lane[k]]),
+                "road_lane": int(self.stream.lane[k]) + 1,  # each lane its own road
             }
             for k, x in zip(trucks, starts, strict=True)
         ]
@@ -305,7 +306,7 @@ def expand_event(recipe: dict) -> dict:
     case["vehicles"] = [
         {
             "model": _vehicle(v["truck"], recipe["parents"][str(v["truck"]["parent"])]),
-            **{k: v[k] for k in ("speed", "start", "direction")},
+            **{k: v[k] for k in ("speed", "start", "direction", "road_lane") if k in v},
         }
         for v in recipe["case"]["vehicles"]
     ]
