@@ -105,7 +105,7 @@ def test_random_draws_depend_on_the_draw_alone_and_respect_bounds(tmp_path):
 
 
 def test_lognormal_has_the_stated_mean_and_std():
-    from vbi.batch.study import LogNormal
+    from vbi.input.distributions import LogNormal
 
     dist = LogNormal(distribution="lognormal", mean=20.0, std=5.0)
     rng = np.random.default_rng(1)
@@ -194,8 +194,8 @@ def test_random_spec_errors(tmp_path):
     joined = "\n".join(msgs)
     assert "random.keys.vehicles[0].speed.std: must be > 0, got -1.0" in joined
     assert msgs[-1].endswith(
-        "random.keys.vehicles[0].start.distribution: must be 'uniform', 'normal', 'lognormal' "
-        "or 'choice', got 'gamma' (line 12)"
+        "random.keys.vehicles[0].start.distribution: must be 'uniform', 'normal', 'lognormal', "
+        "'mixture' or 'choice', got 'gamma' (line 12)"
     )
 
 
@@ -219,3 +219,36 @@ def test_vbi_validate_knows_study_files(tmp_path, capsys):
     s = load_study("cases/studies/daf-speed-5-axle.yaml")
     assert s.n_runs == 3 * 2 * 6 * 20
     assert parse_yaml("base: {}\nsweep: {}\n").data  # detection needs only the two keys
+
+
+def test_studies_and_traffic_draw_from_one_distribution_module():
+    """One set of distribution specs and one sampler (inversion) for study keys and traffic
+    properties; a uniform key draws what ``rng.uniform`` draws (its stream is kept)."""
+    import typing
+
+    from scipy import stats
+
+    from vbi.batch.study import Distribution as StudyKind
+    from vbi.input import distributions as shared
+    from vbi.traffic.spec import Distribution as TrafficKind
+
+    def kinds(annotated):
+        return set(typing.get_args(typing.get_args(annotated)[0]))
+
+    common = kinds(StudyKind) & kinds(TrafficKind)
+    assert {shared.Uniform, shared.Normal, shared.LogNormal, shared.Mixture} <= common
+    dist = shared.Normal(distribution="normal", mean=22.0, std=6.0, low=15.0, high=30.0)
+    rng, twin = np.random.default_rng(3), np.random.default_rng(3)
+    x = np.array([dist.draw(rng) for _ in range(4000)])
+    np.testing.assert_array_equal(x, dist.marginal().ppf(twin.random(4000)))  # inversion
+    law = stats.truncnorm((15 - 22) / 6, (30 - 22) / 6, loc=22, scale=6)
+    assert x.min() >= 15 and x.max() <= 30
+    assert stats.kstest(x, law.cdf).pvalue > 1e-3
+    assert dist.marginal().mean() == pytest.approx(law.mean(), rel=1e-12)
+    uniform = shared.Uniform(distribution="uniform", low=-12.0, high=-8.0)
+    rng, twin = np.random.default_rng(4), np.random.default_rng(4)
+    assert [uniform.draw(rng) for _ in range(50)] == twin.uniform(-12.0, -8.0, 50).tolist()
+    with pytest.raises(ValueError, match="probability lies in"):
+        shared.Mixture(
+            distribution="mixture", weights=[1], means=[0.0], stds=[1.0], low=10.0, high=11.0
+        )

@@ -314,7 +314,7 @@ def test_distributions_checked_at_validate(cases, capsys, key, dist, expected):
 def test_choice_weights_near_the_float_limit():
     import numpy as np
 
-    from vbi.batch.study import Choice
+    from vbi.input.distributions import Choice
 
     dist = Choice(distribution="choice", values=["A", "B"], weights=[1e308, 1e308])
     draws = {dist.draw(np.random.default_rng(k)) for k in range(40)}

@@ -34,7 +34,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -49,8 +49,9 @@ from vbi.config import (
     validate,
 )
 from vbi.errors import InputError, Problem, excerpt, format_path
+from vbi.input.distributions import Choice, StudyDistribution
 from vbi.limits import over_limit, path_problem
-from vbi.spec import Finite, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.spec import Finite, Positive, PositiveInt, Spec, bad
 
 __all__ = ["FORMAT", "Study", "StudyFileSpec", "check_document", "load_study", "study_from"]
 
@@ -93,162 +94,7 @@ class RangeSpec(Spec):
         return [float(self.start + k * self.step) for k in range(count)]
 
 
-class _Bounded(Spec):
-    low: Finite() | None = None
-    high: Finite() | None = None
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.low is not None and self.high is not None and self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        return self
-
-
-#: Least probability a truncated distribution must keep in [low, high]: below it, drawing by
-#: rejection (10 000 tries a value) could fail in a batch.
-MIN_MASS = 1e-3
-
-
-def _normal_cdf(z: float) -> float:
-    return 0.5 * math.erfc(-z / math.sqrt(2.0))
-
-
-def _mass(cdf, low: float | None, high: float | None) -> float:
-    """Probability in [low, high] of a distribution of cumulative ``cdf``."""
-    return (1.0 if high is None else cdf(high)) - (0.0 if low is None else cdf(low))
-
-
-def _check_mass(dist, cdf) -> None:
-    if dist.low is None and dist.high is None:
-        return
-    mass = _mass(cdf, dist.low, dist.high)
-    if not mass >= MIN_MASS:
-        low = "-inf" if dist.low is None else f"{dist.low:g}"
-        high = "inf" if dist.high is None else f"{dist.high:g}"
-        raise bad(
-            f"only {mass:.3g} of the distribution's probability lies in [low, high] = "
-            f"[{low}, {high}] (at least {MIN_MASS:g} is needed to draw from it): move the "
-            "bounds toward the mean or widen them"
-        )
-
-
-class Uniform(Spec):
-    """Uniform on [low, high)."""
-
-    distribution: Literal["uniform"]
-    low: Finite()
-    high: Finite()
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        if not math.isfinite(self.high - self.low):
-            raise bad(
-                "'high' - 'low' is beyond double precision ({low:g} to {high:g})",
-                high=self.high,
-                low=self.low,
-            )
-        return self
-
-    def draw(self, rng: np.random.Generator) -> float:
-        return float(rng.uniform(self.low, self.high))
-
-
-class Normal(_Bounded):
-    """Normal of ``mean`` and ``std``, optionally truncated to [low, high] (by rejection)."""
-
-    distribution: Literal["normal"]
-    mean: Finite()
-    std: Positive()
-
-    @model_validator(mode="after")
-    def _drawable(self):
-        if not (
-            math.isfinite(self.mean + 8 * self.std) and math.isfinite(self.mean - 8 * self.std)
-        ):
-            raise bad("mean ± 8 std is beyond double precision: draws would overflow")
-        _check_mass(self, lambda x: _normal_cdf((x - self.mean) / self.std))
-        return self
-
-    def draw(self, rng: np.random.Generator) -> float:
-        return _truncated(lambda: float(rng.normal(self.mean, self.std)), self.low, self.high)
-
-
-class LogNormal(_Bounded):
-    """Lognormal with the given ``mean`` and ``std`` of the variable itself (not of its log);
-    optionally truncated to [low, high]."""
-
-    distribution: Literal["lognormal"]
-    mean: Positive()
-    std: Positive()
-
-    def _log_parameters(self) -> tuple[float, float]:
-        """(mu, sigma²) of the variable's logarithm."""
-        sigma2 = math.log1p((self.std / self.mean) ** 2)
-        return math.log(self.mean) - 0.5 * sigma2, sigma2
-
-    @model_validator(mode="after")
-    def _drawable(self):
-        try:
-            mu, sigma2 = self._log_parameters()
-            top = mu + 8 * math.sqrt(sigma2)
-        except (OverflowError, ValueError):
-            top = math.inf
-        if not top < math.log(np.finfo(float).max):
-            raise bad(
-                f"std / mean = {self.std / self.mean:.3g}: draws would overflow double precision"
-            )
-        sigma = math.sqrt(sigma2)
-
-        def cdf(x: float) -> float:
-            return 0.0 if x <= 0 else _normal_cdf((math.log(x) - mu) / sigma)
-
-        _check_mass(self, cdf)
-        return self
-
-    def draw(self, rng: np.random.Generator) -> float:
-        mu, sigma2 = self._log_parameters()
-        return _truncated(lambda: float(rng.lognormal(mu, math.sqrt(sigma2))), self.low, self.high)
-
-
-class Choice(Spec):
-    """One of ``values``, with probabilities proportional to ``weights`` (default equal)."""
-
-    distribution: Literal["choice"]
-    values: Annotated[list[Any], Field(min_length=1)]
-    weights: list[NonNegative()] | None = None
-
-    @model_validator(mode="after")
-    def _weights(self):
-        if self.weights is not None:
-            if len(self.weights) != len(self.values):
-                raise bad("{n} weights for {m} values", n=len(self.weights), m=len(self.values))
-            if sum(self.weights) <= 0:
-                raise bad("the weights sum to 0")
-        return self
-
-    def draw(self, rng: np.random.Generator) -> Any:
-        p = None
-        if self.weights is not None:
-            w = np.asarray(self.weights, float)
-            total = sum(self.weights)
-            if not math.isfinite(total):  # weights near the float limit: scale them first
-                w = w / w.max()
-                total = float(w.sum())
-            p = w / total
-        return self.values[int(rng.choice(len(self.values), p=p))]
-
-
-Distribution = Annotated[Uniform | Normal | LogNormal | Choice, Field(discriminator="distribution")]
-
-
-def _truncated(sample, low: float | None, high: float | None, tries: int = 10_000) -> float:
-    for _ in range(tries):
-        value = sample()
-        if (low is None or value >= low) and (high is None or value <= high):
-            return value
-    raise ValueError(f"no draw in [{low}, {high}] after {tries} tries")
+Distribution = StudyDistribution
 
 
 class RandomSpec(Spec):
@@ -525,11 +371,11 @@ def _relative(base: Document, path: KeyPath) -> KeyPath:
 
 
 def _representative(dist: Any) -> Any:
+    """The values a random key is checked with: a choice's values, a number's mean (of the
+    truncated law: inside [low, high])."""
     if isinstance(dist, Choice):
         return dist.values
-    if isinstance(dist, Uniform):
-        return [0.5 * (dist.low + dist.high)]
-    return [dist.mean]
+    return [dist.marginal().mean()]
 
 
 #: Draws :func:`_check_draws` makes of every distribution, with a fixed generator.
@@ -648,6 +494,9 @@ def _study_from(doc: Document) -> Study:
         "base": base.data,
         "sweep": {k: list(v) for k, _, v in sweep},
         "random": top.random.model_dump(by_alias=True) if top.random is not None else None,
+        # random keys are drawn by inversion (vbi.distributions) since traffic and studies
+        # share one distribution module: a study file of rejection draws is not resumed
+        **({"sampling": "inversion"} if top.random is not None else {}),
         "repeats": top.repeats,
         "seed": top.seed,
     }

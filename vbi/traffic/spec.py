@@ -35,91 +35,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
-from vbi.traffic.distributions import Marginal
+from vbi.input.distributions import NumericDistribution
+from vbi.spec import Fraction, NonNegative, Positive, PositiveInt, Spec, bad
 
 __all__ = ["ClassSpec", "LaneSpec", "StatisticsSpec", "TrafficSpec"]
 
 
-class _Bounds(Spec):
-    low: Finite() | None = None
-    high: Finite() | None = None
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.low is not None and self.high is not None and self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        return self
-
-    def marginal(self) -> Marginal:
-        params = self.model_dump(exclude={"distribution", "low", "high"})
-        return Marginal(self.distribution, params, self.low, self.high)
-
-
-class Fixed(Spec):
-    """Every truck the same ``value``."""
-
-    distribution: Literal["fixed"]
-    value: Finite()
-
-    def marginal(self) -> Marginal:
-        return Marginal("fixed", {"value": self.value})
-
-
-class Uniform(Spec):
-    """Uniform on [low, high]."""
-
-    distribution: Literal["uniform"]
-    low: Finite()
-    high: Finite()
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        return self
-
-    def marginal(self) -> Marginal:
-        return Marginal("uniform", {"low": self.low, "high": self.high}, self.low, self.high)
-
-
-class Normal(_Bounds):
-    """Normal of ``mean`` and ``std``, optionally truncated to [low, high]."""
-
-    distribution: Literal["normal"]
-    mean: Finite()
-    std: Positive()
-
-
-class LogNormal(_Bounds):
-    """Lognormal of the given ``mean`` and ``std`` of the variable (not of its log)."""
-
-    distribution: Literal["lognormal"]
-    mean: Positive()
-    std: Positive()
-
-
-class Mixture(_Bounds):
-    """A mixture of normals: ``weights`` (normalised), ``means``, ``stds``."""
-
-    distribution: Literal["mixture"]
-    weights: Annotated[list[NonNegative()], Field(min_length=1)]
-    means: list[Finite()]
-    stds: list[Positive()]
-
-    @model_validator(mode="after")
-    def _lengths(self):
-        n = len(self.weights)
-        if len(self.means) != n or len(self.stds) != n:
-            raise bad("weights, means and stds must have one entry per component")
-        if sum(self.weights) <= 0:
-            raise bad("the weights sum to 0")
-        return self
-
-
-Distribution = Annotated[
-    Fixed | Uniform | Normal | LogNormal | Mixture, Field(discriminator="distribution")
-]
+Distribution = NumericDistribution
 
 
 class SharesSpec(Spec):
