@@ -22,6 +22,7 @@ SHIPPED = sorted(
         "cases/*.yaml",
         "cases/roads/*.yaml",
         "cases/studies/*.yaml",
+        "cases/traffic/*.yaml",
         "bridges/*.yaml",
         "vbi/vehicle/library/*.yaml",
     )
@@ -93,3 +94,27 @@ def test_vbi_schema_prints_one_json_document(capsys, tmp_path):
     out = tmp_path / "case.schema.json"
     assert main(["schema", "case", "-o", str(out)]) == 0
     assert json.loads(out.read_text())["title"] == "vbi case file"
+
+
+def test_the_traffic_schema_refuses_what_the_traffic_loader_refuses(validators, capsys):
+    traffic = read_yaml(ROOT / "cases" / "traffic" / "two-lane-highway.yaml").data
+    assert not _errors(validators, "traffic", traffic)
+    for path, value in (
+        (("lanes", 0, "flow"), -1.0),  # must be > 0 trucks/h
+        (("fleet", 0, "speed"), {"distribution": "gamma", "k": 2}),
+        (("road",), {"profile": "iso8608", "class": "Q"}),  # a case's road block
+        (("solver",), {"dtt": 0.01}),  # a case's solver block
+        (("output",), {"sensors": [{"name": "m"}]}),  # a sensor needs x
+        (("fleet", 0, "model"), {"kind": "quarter-car"}),  # an inline vehicle, incomplete
+        (("statistics", "distribution"), "weibull"),
+        (("flows",), 1.0),  # unknown key
+    ):
+        bad = copy.deepcopy(traffic)
+        node = bad
+        for key in path[:-1]:
+            node = node[key]
+        node[path[-1]] = value
+        assert _errors(validators, "traffic", bad), path
+    assert main(["schema", "traffic"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["title"] == "vbi traffic file" and "fleet" in printed["required"]

@@ -4,7 +4,9 @@ The schemas are generated from the pydantic models that validate the files (so t
 drift from the code): :class:`vbi.case.CaseFileSpec` with its bridge, vehicle and road
 references spelled out, the registered bridge kinds (:data:`vbi.input.BRIDGE_KINDS`), the
 vehicle kinds (:data:`vbi.input.VehicleSpec`), every road form (:data:`vbi.input.road.ROAD_FORMS`)
-and :class:`vbi.batch.study.StudyFileSpec`. Number fields carry their unit as ``x-unit``.
+the study files' :class:`vbi.batch.study.StudyFileSpec` and the traffic files'
+:class:`vbi.traffic.spec.TrafficSpec` (its ``road``, ``solver`` and ``output`` blocks those of
+a case, its classes' ``model`` a vehicle). Number fields carry their unit as ``x-unit``.
 
 A YAML language server (VS Code's YAML extension, for one) completes and checks a file that
 names its schema on its first line::
@@ -23,7 +25,7 @@ import json
 from typing import Any, Union
 
 #: The kinds of input file with a schema, in the order the docs list them.
-SCHEMA_KINDS: tuple[str, ...] = ("case", "bridge", "vehicle", "road", "study")
+SCHEMA_KINDS: tuple[str, ...] = ("case", "bridge", "vehicle", "road", "study", "traffic")
 #: Where the published schemas live, relative to the documentation site's root.
 PUBLISHED = "schema/{kind}.schema.json"
 _DIALECT = "https://json-schema.org/draft/2020-12/schema"
@@ -59,6 +61,7 @@ def _parts() -> dict[str, dict[str, Any]]:
     from vbi.case import CaseFileSpec
     from vbi.input import BRIDGE_KINDS, VehicleSpec
     from vbi.input.road import ROAD_FORMS
+    from vbi.traffic.spec import TrafficSpec
 
     return {
         "case": _adapter_schema(CaseFileSpec),
@@ -66,6 +69,7 @@ def _parts() -> dict[str, dict[str, Any]]:
         "vehicle": _adapter_schema(VehicleSpec),
         "road": _adapter_schema(_union(ROAD_FORMS)),
         "study": _adapter_schema(StudyFileSpec),
+        "traffic": _adapter_schema(TrafficSpec),
     }
 
 
@@ -106,6 +110,14 @@ def schema(kind: str) -> dict[str, Any]:
     entry["properties"]["model"] = _name_or("vehicle", refs["vehicle"]) | {"title": "Model"}
     study = defs["StudyFile"]
     study["properties"]["base"] = _name_or("case", refs["case"]) | {"title": "Base"}
+    # a traffic file's events are cases: their road, solver and output blocks are a case's
+    traffic = defs["TrafficFile"]
+    for key in ("road", "solver", "output"):
+        traffic["properties"][key] = {
+            k: v for k, v in case["properties"][key].items() if k != "default"
+        }
+    klass = defs["ClassSpec"]
+    klass["properties"]["model"] = _name_or("vehicle", refs["vehicle"]) | {"title": "Model"}
     top = defs.pop(f"{kind.capitalize()}File")
     used = _reachable(top, defs)
     out = {
