@@ -228,3 +228,66 @@ def test_a_gross_weight_that_may_fall_below_the_unsprung_weight_is_refused():
     bad = TRAFFIC.replace("low: 8.0e4, high: 2.2e5", "high: 2.2e5")
     with pytest.raises(InputError, match=r"fleet\[0\]\.gross_weight: must stay above .* 17658 N"):
         traffic_from(parse_yaml(bad, "traffic.yaml"))
+
+
+HOURLY = [0, 0, 10, 20, 40, 80, 120, 160, 200, 200, 180, 160,
+          160, 160, 180, 200, 200, 160, 120, 80, 40, 20, 10, 5]  # fmt: skip
+
+
+def _hourly_traffic(flow: str):
+    text = TRAFFIC.replace("flow: 120.0", f"flow: {flow}")
+    return traffic_from(parse_yaml(text, "traffic.yaml"))
+
+
+def test_hourly_flows_reproduce_their_profile_within_sampling_error():
+    """A non-homogeneous Poisson process: the count of hour h over D days is Poisson of
+    mean D λ_h, independent from hour to hour; chi-square over the 24 hours, each hour
+    within 4.5 σ, and the hours of no flow empty."""
+    traffic = _hourly_traffic(str(HOURLY))
+    days = 12
+    s = generate(2026, list(traffic.lanes), list(traffic.classes), days * DAY, 1.0, 0.0)
+    east = s.time[s.lane == 0]
+    hour = (np.floor(east / 3600.0) % 24).astype(int)
+    counts = np.bincount(hour, minlength=24)
+    expected = days * np.asarray(HOURLY, float)
+    assert counts[:2].tolist() == [0, 0]
+    on = expected > 0
+    chi2 = np.sum((counts[on] - expected[on]) ** 2 / expected[on])
+    assert stats.chi2.sf(chi2, on.sum()) > 1e-3
+    assert np.all(np.abs(counts[on] - expected[on]) <= 4.5 * np.sqrt(expected[on]))
+    # within an hour the arrivals are uniform (a constant intensity there)
+    within = (east % 3600.0)[hour == 8] / 3600.0
+    assert stats.kstest(within, "uniform").pvalue > 1e-3
+    # the other lane keeps its lognormal headways, and the classes their shares
+    assert np.sum(s.lane == 1) > 0
+    p = np.mean(s.cls == 0)
+    assert abs(p - 0.75) <= 4 * np.sqrt(0.75 * 0.25 / len(s))
+
+
+def test_a_named_flow_profile_is_its_shape_scaled_to_the_daily_total():
+    from vbi.traffic.flows import FLOW_PROFILES
+
+    traffic = _hourly_traffic("{profile: weekday-trucks, daily: 2400}")
+    hourly = traffic.lanes[0].hourly
+    shape = np.asarray(FLOW_PROFILES["weekday-trucks"])
+    np.testing.assert_allclose(hourly, 2400 * shape / shape.sum(), rtol=1e-15)
+    assert traffic.lanes[0].mean_rate() == pytest.approx(2400 / DAY, rel=1e-12)
+    days = 6
+    s = generate(5, list(traffic.lanes), list(traffic.classes), days * DAY, 1.0, 0.0)
+    counts = np.bincount((np.floor(s.time[s.lane == 0] / 3600.0) % 24).astype(int), minlength=24)
+    chi2 = np.sum((counts - days * hourly) ** 2 / (days * hourly))
+    assert stats.chi2.sf(chi2, 24) > 1e-3
+    # a flat profile of the same total is the homogeneous process's law (not its stream)
+    flat = _hourly_traffic("{profile: flat, daily: 2400}").lanes[0]
+    np.testing.assert_allclose(flat.hourly, 100.0, rtol=1e-15)
+
+
+def test_bad_hourly_flows_name_the_key():
+    with pytest.raises(InputError, match=r"lanes\[0\]\.flow: expected at least 24 items, got 2"):
+        _hourly_traffic("[1, 2]")
+    with pytest.raises(InputError, match=r"lanes\[0\]\.flow\[3\]: must be >= 0 trucks/h"):
+        _hourly_traffic(str([1, 1, 1, -1] + [1] * 20))
+    with pytest.raises(InputError, match=r"lanes\[0\]\.flow\.daily: required key is missing"):
+        _hourly_traffic("{profile: weekday-trucks}")
+    with pytest.raises(InputError, match=r"lanes\[0\]: the 24 hourly flows are all 0"):
+        _hourly_traffic(str([0] * 24))

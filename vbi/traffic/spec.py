@@ -33,10 +33,11 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
 from vbi.input.distributions import NumericDistribution
 from vbi.spec import Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.traffic.flows import FLOW_PROFILES, HOURS, hourly_flow
 
 __all__ = ["ClassSpec", "LaneSpec", "StatisticsSpec", "TrafficSpec"]
 
@@ -102,20 +103,65 @@ class ClassSpec(Spec):
         return out
 
 
+#: 24 flows (trucks/h), hour 0 to hour 23 of every day.
+HourlyFlows = Annotated[list[NonNegative("trucks/h")], Field(min_length=HOURS, max_length=HOURS)]
+
+
+class FlowProfileSpec(Spec):
+    """``daily`` trucks a day spread over the hours by ``profile``: a named shape
+    (:data:`vbi.traffic.flows.FLOW_PROFILES`) or 24 relative weights, hour 0 first."""
+
+    profile: Literal[tuple(FLOW_PROFILES)] | HourlyFlows
+    daily: Positive("trucks/day")
+
+    @model_validator(mode="after")
+    def _weights(self):
+        if not isinstance(self.profile, str) and not sum(self.profile) > 0:
+            raise bad("the profile's 24 weights are all 0")
+        return self
+
+
+def _flow_form(value: Any) -> str:
+    if isinstance(value, list | tuple):
+        return "hourly-flows"
+    return "flow-profile" if isinstance(value, dict | FlowProfileSpec) else "one-flow"
+
+
+#: A lane's flow: one number, 24 hourly numbers, or a named profile (picked by its form, so
+#: that a mistake is reported against the form written).
+LaneFlow = Annotated[
+    Annotated[Positive("trucks/h"), Tag("one-flow")]
+    | Annotated[HourlyFlows, Tag("hourly-flows")]
+    | Annotated[FlowProfileSpec, Tag("flow-profile")],
+    Discriminator(_flow_form),
+]
+
+
 class LaneSpec(Spec):
-    """A lane: its direction and its flow (``flow`` in trucks per hour: Poisson arrivals; or
-    a ``headway`` distribution in s)."""
+    """A lane: its direction and its flow: ``flow`` in trucks per hour (Poisson arrivals),
+    one number for the whole day, 24 numbers (hour 0 to 23) or ``{profile, daily}``; or a
+    ``headway`` distribution in s."""
 
     name: Annotated[str, Field(min_length=1)]
     direction: Literal[1, -1] = 1
-    flow: Positive("trucks/h") | None = None
+    flow: LaneFlow | None = None
     headway: Distribution | None = None
 
     @model_validator(mode="after")
     def _one_of(self):
         if (self.flow is None) == (self.headway is None):
             raise bad("give exactly one of 'flow' (trucks/h) and 'headway' (s)")
+        if isinstance(self.flow, list) and not sum(self.flow) > 0:
+            raise bad("the 24 hourly flows are all 0 trucks/h")
         return self
+
+    def hourly(self):
+        """The 24 hourly flows (trucks/h) of a flow that varies over the day, else None."""
+        if isinstance(self.flow, FlowProfileSpec):
+            return hourly_flow(self.flow.profile, self.flow.daily)
+        if isinstance(self.flow, list):
+            return hourly_flow(self.flow, sum(self.flow))
+        return None
 
 
 class StatisticsSpec(Spec):

@@ -7,7 +7,8 @@ Within a lane and day:
 
 - arrival times (the front axle reaching the lane's entry end of the bridge) from the
   headways: exponential of mean 3600 / ``flow`` s (Poisson arrivals), or the ``headway``
-  distribution, starting at the day's start;
+  distribution, starting at the day's start; for a flow that varies over the day, the
+  arrivals of a non-homogeneous Poisson process (:mod:`vbi.traffic.flows`);
 - then, in arrival order, each truck is delayed as little as needed for its front axle to
   stay ``min_gap`` m behind the rear axle of the truck ahead in its lane while both are on
   the bridge (speeds are constant, so the clearance is linear in time: it is checked when
@@ -29,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vbi.traffic.distributions import Marginal, correlated_uniforms, dirichlet_shares
+from vbi.traffic.flows import hourly_arrivals
 
 __all__ = ["DAY", "TRAFFIC_STREAM", "ClassModel", "LaneModel", "Stream", "generate"]
 
@@ -82,12 +84,19 @@ class ClassModel:
 
 @dataclass(frozen=True)
 class LaneModel:
-    """A lane: ``direction`` (+1 toward +x), ``flow`` [trucks/s] or ``headway`` [s]."""
+    """A lane: ``direction`` (+1 toward +x), ``flow`` [trucks/s, the day's mean] or
+    ``headway`` [s]; ``hourly`` [trucks/h in hour 0 … 23] for a flow that varies over the
+    day (:mod:`vbi.traffic.flows`)."""
 
     name: str
     direction: int
     flow: float | None = None
     headway: Marginal | None = None
+    hourly: np.ndarray | None = None
+
+    def mean_rate(self) -> float:
+        """Mean arrivals per second."""
+        return self.flow if self.flow is not None else 1.0 / self.headway.mean()
 
 
 @dataclass(frozen=True)
@@ -134,7 +143,9 @@ def _generator(seed: int, lane: int, day: int) -> np.random.Generator:
 
 
 def _arrivals(rng: np.random.Generator, lane: LaneModel, span: float) -> np.ndarray:
-    """Arrival times in [0, span) from the lane's headways."""
+    """Arrival times in [0, span) from the lane's headways (a day of its hourly flows)."""
+    if lane.hourly is not None:
+        return hourly_arrivals(rng, lane.hourly)
     mean = 1.0 / lane.flow if lane.flow is not None else lane.headway.mean()
     out, t = [], 0.0
     while t < span:

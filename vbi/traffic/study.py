@@ -94,6 +94,9 @@ def _class_model(doc: Document, k: int, c: ClassSpec, parent: dict) -> ClassMode
 
 def _lane_model(lane) -> LaneModel:
     headway = lane.headway.marginal() if lane.headway is not None else None
+    hourly = lane.hourly()
+    if hourly is not None:  # a flow that varies over the day
+        return LaneModel(lane.name, lane.direction, float(np.mean(hourly)) / 3600.0, None, hourly)
     flow = lane.flow / 3600.0 if lane.flow is not None else None
     return LaneModel(lane.name, lane.direction, flow, headway)
 
@@ -352,7 +355,7 @@ def traffic_study(
     data, length = bridge_data(bridge)
     if seed is None:
         seed = traffic.spec.seed if traffic.spec.seed is not None else fresh_entropy()
-    expected = sum((lane.flow or 1.0 / lane.headway.mean()) * days * DAY for lane in traffic.lanes)
+    expected = sum(lane.mean_rate() * days * DAY for lane in traffic.lanes)
     too_many = over_limit("study_runs", expected)
     if too_many:
         raise InputError(Problem("--days", (), f"about {too_many} trucks; simulate fewer days"))
