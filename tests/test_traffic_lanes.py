@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_traffic_run import BRIDGE  # the 20 m beam of the traffic runs
 
 import vbi
 from vbi.batch import run_seed
@@ -16,15 +17,6 @@ from vbi.road import RoadExtent, build_road, seed_entropy
 from vbi.road.lanes import build_lane_road, lane_entropy
 from vbi.traffic.stream import replay
 from vbi.traffic.study import traffic_from, traffic_study
-
-BRIDGE = {
-    "name": "coarse-20m",
-    "spans": [20.0],
-    "supports": ["pinned", "pinned"],
-    "elements_per_span": 10,
-    "section": {"E": 3.5e10, "I": 1.39, "mass_per_length": 18000.0},
-    "damping": {"ratio": 0.03},
-}
 
 TRAFFIC = """
 name: two-lanes

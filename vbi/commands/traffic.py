@@ -144,18 +144,9 @@ def run(args: argparse.Namespace) -> int:
     check_output_path(args.output, "traffic results file")
     report = run_engine(study, args)
     table = read_table(report.path)
-    s = study.traffic.spec.statistics
-    statistics = lifetime_statistics(
-        table,
-        study.days,
-        distribution=s.distribution,
-        return_period_years=s.return_period_years,
-        days_per_year=s.days_per_year,
-        block_hours=s.block_hours,
-        bootstrap=s.bootstrap,
-        confidence=s.confidence,
-        entropy=study.seed,
-    )
+    # the statistics block's keys are lifetime_statistics' options
+    options = study.traffic.spec.statistics.model_dump()
+    statistics = lifetime_statistics(table, study.days, **options, entropy=study.seed)
     failures = table.failures()
     sizes = Counter(int(n) for n in study.events.sizes())
     summary = {
