@@ -33,7 +33,15 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "vbi"
 
 LAYERS: dict[str, tuple[str, ...]] = {
-    "base": ("vbi", "vbi.errors", "vbi.limits", "vbi.beam_rules", "vbi.measured", "vbi.quantities"),
+    "base": (
+        "vbi",
+        "vbi.errors",
+        "vbi.limits",
+        "vbi.beam_rules",
+        "vbi.measured",
+        "vbi.quantities",
+        "vbi.distributions",
+    ),
     "input": ("vbi.spec", "vbi.config", "vbi.input", "vbi.case"),
     "models": (
         "vbi.bridge",

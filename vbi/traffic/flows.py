@@ -27,12 +27,12 @@ HOURS = 24
 #: daily total the traffic file gives). ``flat``: the same all day. ``weekday-trucks``: a
 #: representative weekday shape of heavy vehicles on an inter-urban motorway, chosen by the
 #: vbi project (low at night, rising from 5 h, a plateau from 8 h to 16 h, a slow evening
-#: decline; per cent of the day), not a fit of measured counts.
+#: decline; per cent of the day, summing to 100), not a fit of measured counts.
 FLOW_PROFILES: dict[str, tuple[float, ...]] = {
     "flat": (1.0,) * HOURS,
     "weekday-trucks": (
-        1.5, 1.3, 1.2, 1.3, 1.8, 2.8, 4.2, 5.2, 5.8, 6.2, 6.4, 6.4,
-        6.2, 6.3, 6.3, 6.0, 5.4, 4.6, 3.8, 3.1, 2.6, 2.2, 1.9, 1.7,
+        1.6, 1.4, 1.3, 1.4, 1.9, 3.0, 4.5, 5.5, 6.2, 6.6, 6.8, 6.8,
+        6.6, 6.7, 6.7, 6.4, 5.6, 4.8, 4.0, 3.3, 2.8, 2.3, 2.0, 1.8,
     ),
 }  # fmt: skip
 
