@@ -217,7 +217,8 @@ def test_the_sampling_and_statistics_modules_load_no_input_layer():
 
     code = (
         "import sys; import vbi.traffic.stream, vbi.traffic.events, vbi.traffic.extremes, "
-        "vbi.traffic.distributions; print(' '.join(m for m in ('pydantic', 'ruamel', "
+        "vbi.traffic.distributions, vbi.traffic.flows, vbi.distributions; "
+        "print(' '.join(m for m in ('pydantic', 'ruamel', "
         "'vbi.config', 'vbi.input') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

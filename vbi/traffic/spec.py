@@ -7,6 +7,8 @@ A traffic file is YAML (see ``docs/traffic.md``)::
     lanes:
       - {name: north, direction: 1, flow: 41.7}       # trucks per hour (Poisson arrivals)
       - {name: south, direction: -1, headway: {distribution: lognormal, mean: 86, std: 80}}
+      # - {name: west, flow: [24 trucks/h values, hour 0 first]}, or
+      # - {name: west, flow: {profile: weekday-trucks, daily: 1000}}  (vbi.traffic.flows)
     min_gap: 5.0                     # m, least clearance between trucks of one lane
     fleet:
       - name: 2-axle

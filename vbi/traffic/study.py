@@ -6,7 +6,8 @@ study (``n_runs``, ``case_data``, ``values``, ``parameters``, ``numeric_paramete
 exactly as ``vbi batch`` runs a study. Run ``i`` is event ``i`` of the stream; its case has
 every truck of the event as a vehicle (scaled from its class's parent,
 :mod:`vbi.traffic.fleet`), the traffic file's road (a realisation per event from the run
-seed, as in a study), solver and sensors. The reducer's static reference (the static axle
+seed, as in a study, and per lane: lane j's trucks ride ``road_lane`` j, :mod:`vbi.road.lanes`),
+solver and sensors. The reducer's static reference (the static axle
 loads at the same positions, :mod:`vbi.reduce`) is each event's static twin.
 """
 
