@@ -101,6 +101,8 @@ def test_the_traffic_schema_refuses_what_the_traffic_loader_refuses(validators, 
     assert not _errors(validators, "traffic", traffic)
     for path, value in (
         (("lanes", 0, "flow"), -1.0),  # must be > 0 trucks/h
+        (("lanes", 0, "flow"), [1.0, 2.0]),  # 24 hourly values
+        (("lanes", 0, "flow"), {"profile": "nope", "daily": 10.0}),
         (("fleet", 0, "speed"), {"distribution": "gamma", "k": 2}),
         (("road",), {"profile": "iso8608", "class": "Q"}),  # a case's road block
         (("solver",), {"dtt": 0.01}),  # a case's solver block
@@ -115,6 +117,10 @@ def test_the_traffic_schema_refuses_what_the_traffic_loader_refuses(validators, 
             node = node[key]
         node[path[-1]] = value
         assert _errors(validators, "traffic", bad), path
+    for flow in (list(range(24)), {"profile": "weekday-trucks", "daily": 1000.0}):
+        good = copy.deepcopy(traffic)
+        good["lanes"][0]["flow"] = flow  # flows by hour of the day
+        assert not _errors(validators, "traffic", good)
     assert main(["schema", "traffic"]) == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed["title"] == "vbi traffic file" and "fleet" in printed["required"]

@@ -35,6 +35,11 @@ KINDS: dict[str, tuple[str, str, str]] = {
     ),
     "road": ("Road profiles", "cases/roads/joints-on-class-a.yaml", "a sum of components"),
     "study": ("Study files", "cases/studies/daf-speed-5-axle.yaml", "a DAF-speed study"),
+    "traffic": (
+        "Traffic files",
+        "cases/traffic/two-lane-highway.yaml",
+        "a two-lane highway with five truck classes",
+    ),
 }
 
 _INTRO = {
@@ -56,6 +61,9 @@ _INTRO = {
     "{doc}`../theory/road`.",
     "study": "A study is what `vbi batch` runs: a base case swept over a grid (`sweep`) and "
     "random draws (`random`) of any of its keys, `repeats` road realisations each.",
+    "traffic": "A traffic file is what `vbi traffic` runs: lanes with their flows (constant or "
+    "by hour of the day), a fleet of truck classes with distributions of their properties, "
+    "and the road, solver and output blocks of the events' cases (see {doc}`../traffic`).",
 }
 
 
