@@ -318,3 +318,28 @@ def test_a_modal_library_bridge_keeps_its_mode_file(tmp_path):
     traffic = traffic_from(parse_yaml(TRAFFIC.replace("x: 10.0", "x: 12.5"), "traffic.yaml"))
     study = traffic_study(traffic, "two-girder-deck", 1.0)  # the first event is checked
     assert Path(study.event_case(0)["bridge"]["file"]).is_file()
+
+
+def test_a_wim_record_of_whole_days_is_fitted_with_hourly_flows():
+    from vbi.traffic.flows import hourly_arrivals
+    from vbi.traffic.wim import WimTable, fit_fleet
+
+    rng = np.random.default_rng(1)
+    profile = np.r_[np.zeros(4), np.full(16, 30.0), np.full(4, 5.0)]  # trucks/h
+    time = np.concatenate([d * DAY + hourly_arrivals(rng, profile) for d in range(3)])
+    time = np.append(time, 3.2 * DAY)  # a part of a fourth day: not a whole day, left out
+    n = len(time)
+    loads = np.tile([6000.0 * 9.81, 10000.0 * 9.81], (n, 1))
+    table = WimTable(time, np.zeros(n, int), np.full(n, 22.0), np.zeros(n, int), loads,
+                     np.full((n, 1), 5.0), "x")  # fmt: skip
+    fitted = fit_fleet(table, ["east"], [("two", "2-axle-rigid", 2)])
+    hour = (np.floor(time[:-1] / 3600.0) % 24).astype(int)
+    want = np.bincount(hour, minlength=24) / 3.0
+    np.testing.assert_array_equal(fitted["lanes"][0]["flow"], want)
+    assert fitted["lanes"][0]["flow"][:4] == [0.0] * 4
+    text = TRAFFIC.replace(
+        "- {name: east, direction: 1, headway: {distribution: fixed, value: 21600.0}}",
+        f"- {{name: east, direction: 1, flow: {fitted['lanes'][0]['flow']}}}",
+    )
+    traffic = traffic_from(parse_yaml(text, "fitted.yaml"))  # a valid traffic file
+    np.testing.assert_allclose(traffic.lanes[0].hourly, want, rtol=1e-15)

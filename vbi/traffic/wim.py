@@ -16,10 +16,10 @@ The table is CSV with a header row, one truck a row, lines starting with ``#`` i
 
 Replayed, every truck keeps its time, lane, speed, spacings and gross weight exactly; its
 vehicle is its class's parent scaled to those loads and spacings (:mod:`vbi.traffic.fleet`).
-Fitted (:func:`fit_fleet`), the table gives per lane the flow, per class the share, normal
-fits of speed, gross weight and spacings truncated to the observed ranges, and the
-Dirichlet of the axle-load shares by moments (Minka 2000: the concentration from the
-shares' mean and variance summed over the axles).
+Fitted (:func:`fit_fleet`), the table gives per lane the flow (by hour of the day when it
+spans whole days), per class the share, normal fits of speed, gross weight and spacings
+truncated to the observed ranges, and the Dirichlet of the axle-load shares by moments
+(Minka 2000: the concentration from the shares' mean and variance summed over the axles).
 """
 
 from __future__ import annotations
@@ -199,13 +199,26 @@ def fit_fleet(table: WimTable, lane_names: list[str], classes: list[tuple[str, s
 
     ``classes``: (name, model, axles) of the classes to fit (each needs trucks in the table).
     The flows are trucks per hour over the record's span (from 0 s to its last truck,
-    rounded up to whole hours).
+    rounded up to whole hours); a record of one whole day or more gives each lane its 24
+    hourly flows instead (the mean count of each hour of the day over the record's whole
+    days), when every lane has trucks in them.
     """
     hours = max(1.0, math.ceil(float(np.max(table.time)) / 3600.0))
     lanes = [
         {"name": name, "flow": float(np.sum(table.lane == j)) / hours}
         for j, name in enumerate(lane_names)
     ]
+    days = math.floor(float(np.max(table.time)) / DAY)
+    if days >= 1:
+        whole = table.time < days * DAY
+        hour = (np.floor(table.time[whole] / 3600.0) % 24).astype(int)
+        hourly = [
+            np.bincount(hour[table.lane[whole] == j], minlength=24) / days
+            for j in range(len(lane_names))
+        ]
+        if all(h.sum() > 0 for h in hourly):
+            for lane, h in zip(lanes, hourly, strict=True):
+                lane["flow"] = [float(v) for v in h]
     fleet = []
     for k, (name, model, n) in enumerate(classes):
         rows = table.cls == k
