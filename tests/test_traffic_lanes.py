@@ -184,3 +184,38 @@ def test_one_road_lane_is_the_road_and_deterministic_roads_are_alike_in_every_la
         np.testing.assert_array_equal(three.elevation(x, t), three.elevation(x, 0))
     with pytest.raises(ValueError, match="3 lanes of 1"):
         three.elevation(x, 3)
+
+
+def test_lanes_across_a_deck_put_their_trucks_on_their_centre_lines():
+    """A lane's ``y`` places its trucks across a deck (four-girder grillage); the westbound
+    lane's 3D trucks have their left wheels on the −y side of its centre line."""
+    text = (
+        TRAFFIC.replace("MODEL", "5-axle-articulated-3d")
+        .replace("{name: east, direction: 1,", "{name: east, direction: 1, y: -1.75,")
+        .replace("{name: west, direction: -1,", "{name: west, direction: -1, y: 1.75,")
+        .replace("x: 10.0}", "x: 10.0, girder: 2}")
+    )
+    traffic = traffic_from(parse_yaml(text, "traffic.yaml"))
+    n = traffic.classes[0].n_axles
+    stream = replay(
+        np.array([10.0, 10.3]),
+        np.array([0, 1]),
+        np.zeros(2, int),
+        np.full(2, 22.0),
+        np.full(2, np.nan),
+        np.full((2, n), np.nan),
+        np.tile(traffic.classes[0].parent_spacings, (2, 1)),
+        3600.0,
+    )
+    study = traffic_study(traffic, "four-girder-20m", 3600.0 / 86400.0, stream=stream)
+    case = study.event_case(0)
+    assert [v["y"] for v in case["vehicles"]] == [-1.75, 1.75]
+    doc = parse_yaml(dump_yaml(case), "event.yaml")
+    p = plan(case_from_document(doc), seed=run_seed(study.seed, 0))
+    for k, (y, d) in enumerate(((-1.75, 1), (1.75, -1))):
+        model = p.vehicles[k]
+        side = np.asarray(model.wheel_lateral, float)
+        np.testing.assert_allclose(p.lateral[k], y + d * side, rtol=0, atol=1e-15)
+        left = np.array([s == "left" for s in model.wheel_side])
+        assert np.all(d * (p.lateral[k][left] - y) > 0)  # left of its own direction
+        assert p.tracks[k][left].tolist() == [2 * k] * int(left.sum())  # its lane's left track

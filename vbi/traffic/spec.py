@@ -38,7 +38,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Discriminator, Field, Tag, model_validator
 
 from vbi.input.distributions import NumericDistribution
-from vbi.spec import Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
 from vbi.traffic.flows import FLOW_PROFILES, HOURS, hourly_flow
 
 __all__ = ["ClassSpec", "LaneSpec", "StatisticsSpec", "TrafficSpec"]
@@ -140,12 +140,14 @@ LaneFlow = Annotated[
 
 
 class LaneSpec(Spec):
-    """A lane: its direction and its flow: ``flow`` in trucks per hour (Poisson arrivals),
-    one number for the whole day, 24 numbers (hour 0 to 23) or ``{profile, daily}``; or a
-    ``headway`` distribution in s."""
+    """A lane: its direction, its centre line ``y`` across a deck (m, positive left;
+    default 0) and its flow: ``flow`` in trucks per hour (Poisson arrivals), one number for
+    the whole day, 24 numbers (hour 0 to 23) or ``{profile, daily}``; or a ``headway``
+    distribution in s."""
 
     name: Annotated[str, Field(min_length=1)]
     direction: Literal[1, -1] = 1
+    y: Finite("m") | None = None  # the lane's centre line across a deck (a beam ignores it)
     flow: LaneFlow | None = None
     headway: Distribution | None = None
 

@@ -271,6 +271,7 @@ class TrafficStudy:
                 "start": float(x),
                 "direction": int(directions[self.stream.lane[k]]),
                 "road_lane": int(self.stream.lane[k]) + 1,  # each lane its own road
+                **({} if (y := spec.lanes[self.stream.lane[k]].y) is None else {"y": y}),
             }
             for k, x in zip(trucks, starts, strict=True)
         ]
@@ -310,7 +311,7 @@ def expand_event(recipe: dict) -> dict:
     case["vehicles"] = [
         {
             "model": _vehicle(v["truck"], recipe["parents"][str(v["truck"]["parent"])]),
-            **{k: v[k] for k in ("speed", "start", "direction", "road_lane") if k in v},
+            **{k: v[k] for k in ("speed", "start", "direction", "road_lane", "y") if k in v},
         }
         for v in recipe["case"]["vehicles"]
     ]
