@@ -170,6 +170,50 @@ def contact_history(
     wheel_lateral : sequence of ndarray, optional
         Per vehicle, each wheel's lateral position y (m, positive left); default 0.
     """
+    x, velocity, track, on, dofs, w, dw = _geometry(
+        t, motions, wheel_offsets, wheel_tracks, bridge, wheel_lateral
+    )
+    r = road.elevation(x.ravel(), track.ravel()).reshape(x.shape)
+    slope = road.slope(x.ravel(), track.ravel()).reshape(x.shape)
+    rate = slope * velocity
+    if len(t) > 1:
+        accel = np.gradient(rate, t, axis=0)
+    else:
+        accel = np.zeros_like(rate)
+    return ContactHistory(t, x, velocity, on, dofs, w, dw, r, rate, accel)
+
+
+#: The last wheel geometries computed (:func:`_geometry`), by what they depend on: the runs
+#: of a study that differ only in their road share them (and their arrays, read-only).
+_GEOMETRY: dict = {}
+#: Bound of the bytes the shared geometries hold (a larger geometry is not kept).
+_GEOMETRY_BYTES = 64 * 2**20
+
+
+def _geometry_key(t, motions, wheel_offsets, wheel_tracks, wheel_lateral) -> bytes:
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    h.update(np.ascontiguousarray(t, float).tobytes())
+    for motion in motions:
+        h.update(repr((motion.start, motion.speed, motion.direction, motion.acceleration)).encode())
+    for part in (wheel_offsets, wheel_tracks, wheel_lateral or ()):
+        for a in part:
+            a = np.asarray(a)
+            h.update(str((a.dtype, a.shape)).encode())
+            h.update(np.ascontiguousarray(a).tobytes())
+        h.update(b"|")
+    return h.digest()
+
+
+def _geometry(t, motions, wheel_offsets, wheel_tracks, bridge, wheel_lateral):
+    """Positions, speeds, tracks and contact rows of the wheels at times ``t`` (everything of
+    a :class:`ContactHistory` but the road), shared by calls with equal arguments on the same
+    bridge model (bridge models are immutable)."""
+    key = (id(bridge), _geometry_key(t, motions, wheel_offsets, wheel_tracks, wheel_lateral))
+    hit = _GEOMETRY.get(key)
+    if hit is not None and hit[0] is bridge:
+        return hit[1]
     xs, vs, tracks = [], [], []
     for motion, offsets, trk in zip(motions, wheel_offsets, wheel_tracks, strict=True):
         front = motion.front_position(t)[:, None]
@@ -194,15 +238,20 @@ def contact_history(
     dw = np.zeros((on.size, width))
     dofs[on], w[on], dw[on] = rows.dofs, rows.w, rows.dw
     shape = (*x.shape, width)
-    on = on.reshape(x.shape)
-    w = w.reshape(shape)
-    dw = dw.reshape(shape)
-    dofs = dofs.reshape(shape)
-    r = road.elevation(x.ravel(), track.ravel()).reshape(x.shape)
-    slope = road.slope(x.ravel(), track.ravel()).reshape(x.shape)
-    rate = slope * velocity
-    if len(t) > 1:
-        accel = np.gradient(rate, t, axis=0)
-    else:
-        accel = np.zeros_like(rate)
-    return ContactHistory(t, x, velocity, on, dofs, w, dw, r, rate, accel)
+    out = (
+        x,
+        velocity,
+        track,
+        on.reshape(x.shape),
+        dofs.reshape(shape),
+        w.reshape(shape),
+        dw.reshape(shape),
+    )
+    size = sum(a.nbytes for a in out)
+    if size <= _GEOMETRY_BYTES // 4:
+        for a in out:
+            a.flags.writeable = False
+        while _GEOMETRY and size + sum(v[2] for v in _GEOMETRY.values()) > _GEOMETRY_BYTES:
+            del _GEOMETRY[next(iter(_GEOMETRY))]
+        _GEOMETRY[key] = (bridge, out, size)
+    return out

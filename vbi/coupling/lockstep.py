@@ -34,6 +34,7 @@ from vbi.coupling.divergence import first_divergence, force_scale
 from vbi.coupling.effective import effective_matrices, lagrange_operators
 from vbi.coupling.errors import MarchFailed
 from vbi.coupling.initial import initial_state
+from vbi.coupling.lockstep_roads import RoadGroup, shares_geometry
 from vbi.coupling.march import March
 from vbi.coupling.method import Work
 from vbi.coupling.system import CoupledSystem
@@ -44,6 +45,10 @@ __all__ = ["CHUNK", "Work", "can_lockstep", "march_lockstep", "system_fingerprin
 
 #: Steps whose contact data are stacked at a time (bounds the working memory).
 CHUNK = 64
+
+#: Bound of the entries of a chunk's state buffer (steps × runs × 3n) of a shared-geometry
+#: group, whose groups are large.
+_CHUNK_ENTRIES = 2**22
 
 #: Contraction order of b K̂⁻¹ Bᵀ: the K̂⁻¹ entries with N first, then with b.
 _PATH = ["einsum_path", (0, 1), (0, 1)]
@@ -238,10 +243,9 @@ def march_lockstep(
         If a run diverged (checked chunk by chunk; march the runs alone for their messages).
     """
     _check_shared(systems)
-    sh = _Shared(systems[0])
-    B = len(systems)
     s0 = systems[0]
-    nb, n, n_w = s0.nb, s0.n, s0.n_wheels
+    B = len(systems)
+    n, n_w = s0.n, s0.n_wheels
     lengths = [len(s.contact.t) for s in systems]
     T = max(lengths)
     cur = np.empty((B, 3, n))
@@ -251,28 +255,21 @@ def march_lockstep(
     for b, s in enumerate(systems):
         q0, qd0, qdd0, lam0 = initial_state(s, bool(uni[b]))
         cur[b, 0], cur[b, 1], cur[b, 2], lam[b] = q0, qd0, qdd0, lam0
+    if B > 1 and shares_geometry(systems):
+        path = _RoadsPath(systems, uni)
+        chunk = max(16, min(chunk, _CHUNK_ENTRIES // (B * 3 * n)))
+    else:
+        path = _GeneralPath(systems, uni)
     keep = None
     if on_chunk is None:
         keep = [np.empty((t, 3, n)) for t in lengths], [np.empty((t, n_w)) for t in lengths]
     buf_q = np.empty((min(chunk, T), B, 3, n))
     buf_f = np.empty((min(chunk, T), B, n_w))
-    step = _stepper(sh, B, nb, n, n_w, uni, s0.kind != CoupledSystem.FORCE)
-    # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, width)
-    roads = [
-        (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
-        for s in systems
-    ]
     scales = [force_scale(lam[b]) for b in range(B)]
     for lo in range(0, T, chunk):
         hi = min(T, lo + chunk)
-        data = _stack(systems, roads, lo, hi, sh)
         with np.errstate(over="ignore", invalid="ignore"):  # a divergence is reported below
-            for k in range(lo, hi):
-                j = k - lo
-                if k > 0 or sh.blend:  # (generalised-α: step 0 only records its loads)
-                    step(cur, lam, *(a[j] for a in data), advance=k > 0)
-                buf_q[j] = cur
-                buf_f[j] = lam
+            path.march(cur, lam, lo, hi, buf_q, buf_f)
         _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f)
         if on_chunk is not None:
             on_chunk(lo, buf_q[: hi - lo], buf_f[: hi - lo])
@@ -282,8 +279,9 @@ def march_lockstep(
                     top = min(hi, t)
                     keep[0][b][lo:top] = buf_q[: top - lo, b]
                     keep[1][b][lo:top] = buf_f[: top - lo, b]
+    work = path.work
     if keep is None:
-        return Work(sh.work.factorizations, sh.work.solves)
+        return Work(work.factorizations, work.solves)
     stats = {"bridge_solver": "dense", "lockstep": B}
     return [
         March(
@@ -291,12 +289,63 @@ def march_lockstep(
             s.contact.t,
             q,
             f,
-            factorizations=sh.factorizations,
+            factorizations=path.factorizations,
             stats=dict(stats, contact="unilateral" if u else "bilateral"),
-            solves=sh.work.solves,
+            solves=work.solves,
         )
         for s, q, f, u in zip(systems, keep[0], keep[1], uni, strict=True)
     ]
+
+
+class _GeneralPath:
+    """Runs with their own wheel geometries: contact data stacked per run and chunk."""
+
+    def __init__(self, systems, uni):
+        self.systems = systems
+        self.sh = sh = _Shared(systems[0])
+        s0 = systems[0]
+        self.work, self.factorizations = sh.work, sh.factorizations
+        self.step = _stepper(
+            sh, len(systems), s0.nb, s0.n, s0.n_wheels, uni, s0.kind != CoupledSystem.FORCE
+        )
+        # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, width)
+        self.roads = [
+            (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
+            for s in systems
+        ]
+
+    def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        sh, step = self.sh, self.step
+        data = _stack(self.systems, self.roads, lo, hi, sh)
+        for k in range(lo, hi):
+            j = k - lo
+            if k > 0 or sh.blend:  # (generalised-α: step 0 only records its loads)
+                step(cur, lam, *(a[j] for a in data), advance=k > 0)
+            buf_q[j] = cur
+            buf_f[j] = lam
+
+
+class _RoadsPath:
+    """Runs with one wheel geometry (:mod:`vbi.coupling.lockstep_roads`)."""
+
+    def __init__(self, systems, uni):
+        self.group = RoadGroup(systems, uni)
+        self.work, self.factorizations = self.group.work, self.group.factorizations
+        self.roads = [s.road_term() for s in systems]
+
+    def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        g = self.group
+        rows = g.rows(lo, hi)
+        e = np.stack([r[lo:hi] for r in self.roads], axis=1)  # (m, B, n_w), equal lengths
+        step = g.step
+        for k in range(lo, hi):
+            j = k - lo
+            if k > 0:
+                step(cur, lam, *(a[j] for a in rows), e[j])
+            elif g.blend:  # generalised-α: step 0 only records its loads
+                g.start(lam, rows[2][0])
+            buf_q[j] = cur
+            buf_f[j] = lam
 
 
 def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:

@@ -1,0 +1,103 @@
+"""Lockstep marching of runs that share their wheel geometry and differ in their roads: the
+shared per-step operators (:mod:`vbi.coupling.lockstep_roads`) give every run its solo march."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from crossing import SS25, make_case, moving_force
+
+from vbi.coupling import march
+from vbi.coupling.lockstep import march_lockstep
+from vbi.coupling.lockstep_roads import RoadGroup, shares_geometry
+from vbi.simulate import prepare
+
+ISO_C = {"profile": "iso8608", "class": "C"}
+MODAL = {"kind": "modal", "of": SS25, "modes": 12, "damping": {"ratio": 0.02}}
+DAMPED = dict(SS25, damping={"ratio": 0.02})
+
+
+def rel(a, b):
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max() / np.abs(np.asarray(b)).max())
+
+
+def group(model, bridge=DAMPED, road=ISO_C, seeds=(1, 2, 3, 4), speed=22.0, start=-13.0, **solver):
+    return [
+        prepare(
+            make_case(
+                bridge=bridge,
+                vehicles=[{"model": model, "speed": speed, "start": start}],
+                road=road,
+                solver={"dt": 2e-3, **solver},
+            ),
+            seed=k,
+        )
+        for k in seeds
+    ]
+
+
+def check(preps, tol=1e-10, contact="unilateral"):
+    systems = [p.system for p in preps]
+    assert shares_geometry(systems)
+    solo = [march(s, "lagrange", contact=contact) for s in systems]
+    lock = march_lockstep(systems, unilateral=contact == "unilateral", chunk=37)
+    for s, m in zip(solo, lock, strict=True):
+        assert m.stats["lockstep"] == len(systems)
+        assert rel(m.state[:, 0], s.state[:, 0]) < tol  # displacements, bridge and vehicles
+        assert rel(m.contact_force, s.contact_force) < tol
+    return solo, lock
+
+
+@pytest.mark.parametrize("bridge", [DAMPED, MODAL], ids=["beam", "modal"])
+def test_roads_group_equals_solo_runs(bridge):
+    preps = group("5-axle-articulated", bridge)
+    assert len({p.road.seed_entropy for p in preps}) == 4  # four roads, one geometry
+    check(preps)
+
+
+def test_modal_bridge_takes_the_diagonal_step():
+    preps = group("2-axle-rigid", MODAL, seeds=(1, 2))
+    g = RoadGroup([p.system for p in preps], np.ones(2, bool))
+    assert g.db is not None and g.inverse is None  # K̂ and predictors diagonal: no products
+    beam = RoadGroup([p.system for p in group("2-axle-rigid", seeds=(1, 2))], np.ones(2, bool))
+    assert beam.db is None
+
+
+def test_generalized_alpha_and_lift_off():
+    # class E road at 30 m/s: wheels leave the road; the active sets are per run
+    preps = group(
+        "2-axle-rigid",
+        road={"profile": "iso8608", "class": "E"},
+        speed=30.0,
+        start=-8.0,
+        newmark="generalized-alpha",
+        seeds=(5, 6, 7),
+    )
+    solo, _ = check(preps)
+    flights = [(m.contact_force == 0.0).sum() for m in solo]
+    assert max(flights) > 0 and len(set(flights)) > 1  # runs fly at different steps
+    check(preps, contact="bilateral")
+
+
+def test_rigid_contacts_and_moving_forces():
+    # a rigid contact on a rough road amplifies round-off like an acceleration (solo runs
+    # differ by 1e-9 under a 1e-15 change): a smooth road and the undamped bridge for it,
+    # as in test_batch_lockstep (on the damped one a 20 t rigid mass bounces, chaotically)
+    rigid = {"kind": "moving-mass", "mass": 20000.0}
+    for model, road in ((rigid, {"profile": "smooth"}), (moving_force(1.0e5), ISO_C)):
+        preps = group(model, SS25, road=road, speed=25.0, start=0.0, seeds=(1, 2))
+        systems = [p.system for p in preps]
+        solo = [march(s, "lagrange") for s in systems]
+        lock = march_lockstep(systems)
+        for s, m in zip(solo, lock, strict=True):
+            assert rel(m.state[:, 0], s.state[:, 0]) < 1e-10
+            assert rel(m.contact_force, s.contact_force) < 1e-9
+
+
+def test_different_speeds_do_not_share_geometry():
+    a = group("2-axle-rigid", seeds=(1,), speed=20.0)
+    b = group("2-axle-rigid", seeds=(1,), speed=21.0)
+    assert not shares_geometry([a[0].system, b[0].system])
+    # runs at one speed share the arrays themselves (one geometry computed per speed)
+    c = group("2-axle-rigid", seeds=(2, 3), speed=20.0)
+    assert c[0].contact.w is c[1].contact.w is a[0].contact.w

@@ -1,0 +1,231 @@
+"""Lockstep marching of runs that differ only in their roads.
+
+The runs of a Monte Carlo study at one speed share everything but the road realisation:
+bridge, vehicles, time step and the whole wheel geometry (positions, contact rows, wheel
+speeds). Then every matrix of the Lagrange step is shared too, including the per-step ones
+built from the contact rows: the wheels' rows of K̂⁻¹, ``Y = N K̂⁻¹``, and the inverse of the
+small contact system ``S = diag(1/D) + b K̂⁻¹ Nᵀ``. They are computed once per step for the
+whole group (not once per run), and each step is a few matrix products over the run axis:
+
+* the prediction ``q̄ = R [q, q̇, q̈] + c``: one product (B, 3n) × (3n, nb) for the bridge (or
+  three scalings for a bridge whose K̂ and predictor blocks are diagonal: modal coordinates)
+  and one (B, 3nv) × (3nv, nv + n_w) for the vehicles and their contact rows;
+* the contact right-hand side ``b q̄ + ρ N h + V + e``: two products with the dense (n_w, nb)
+  wheel rows of the step (b = N + ρ ẋ N′);
+* ``λ = S⁻¹ rhs``, then ``q₁ = q̄ − Yᵀ λ`` (bridge) and ``z̄ + Z_g λ`` (vehicles).
+
+The algebra is that of :mod:`vbi.coupling.lockstep` (and of the ``lagrange`` method); only
+the road term ``e`` differs between runs. Every run equals its solo march to round-off.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from vbi.bridge.solvers import DenseBridgeSolver
+from vbi.coupling.effective import effective_matrices, lagrange_operators
+from vbi.coupling.method import Work
+from vbi.coupling.system import CoupledSystem
+from vbi.coupling.unilateral import active_set_solve
+
+__all__ = ["RoadGroup", "shares_geometry"]
+
+
+def shares_geometry(systems: Sequence[CoupledSystem]) -> bool:
+    """Whether the systems have one wheel geometry (times, contact rows, wheel speeds).
+
+    Arrays shared by identity (the contact histories of a study's runs at one speed share
+    their geometry, :func:`vbi.contact.contact_history`) or equal in value.
+    """
+    c0 = systems[0].contact
+    for s in systems[1:]:
+        c = s.contact
+        for a, b in ((c.t, c0.t), (c.dofs, c0.dofs), (c.w, c0.w), (c.dw, c0.dw)):
+            if a is not b and not (a.shape == b.shape and np.array_equal(a, b)):
+                return False
+        if c.velocity is not c0.velocity and not np.array_equal(c.velocity, c0.velocity):
+            return False
+    return True
+
+
+class RoadGroup:
+    """The shared operators of a group of runs with one geometry, and its step.
+
+    Parameters
+    ----------
+    systems : sequence of CoupledSystem
+        Equal constant blocks (:func:`vbi.coupling.lockstep.system_fingerprint`) and one
+        wheel geometry (:func:`shares_geometry`).
+    uni : ndarray of bool (B,)
+        Unilateral contact per run.
+    """
+
+    def __init__(self, systems: Sequence[CoupledSystem], uni: np.ndarray):
+        s0 = systems[0]
+        nm = s0.newmark
+        self.B = B = len(systems)
+        self.nb, self.nv, self.n, self.n_w = nb, _, n, n_w = s0.nb, s0.nv, s0.n, s0.n_wheels
+        eff = effective_matrices(s0)
+        self.work = Work()
+        diag = _diagonal(eff)
+        if diag is not None:
+            kinv, blocks = diag
+            self.kinv, self.inverse = kinv, None
+            self.work.factorizations += 1
+            ops = lagrange_operators(s0, _DiagonalSolver(kinv), work=self.work, effective=eff)
+            self.db = blocks  # (3, nb): q̄_b = Σ_j db[j] ∘ [q, q̇, q̈]_j
+            self.RbT = None
+        else:
+            solver = DenseBridgeSolver(eff.Khat_b)
+            ops = lagrange_operators(s0, solver, work=self.work, effective=eff)
+            self.work.factorizations += solver.factorizations
+            self.work.solves += solver.solves
+            self.kinv, self.inverse = None, ops.solver.inverse
+            self.db = None
+            self.RbT = np.ascontiguousarray(ops.R[:nb].T)  # (3n, nb); zero vehicle rows
+        self.factorizations = self.work.factorizations
+        vcols = np.concatenate([np.arange(j * n + nb, (j + 1) * n) for j in range(3)])
+        self.RvT = np.ascontiguousarray(ops.R[nb:, vcols].T)  # (3nv, nv + n_w)
+        self.const_b = ops.const[:nb].copy()
+        self.const_v = ops.const[nb:].copy()
+        self.ZgT = np.ascontiguousarray(ops.Zg.T)  # (n_w, nv)
+        self.s_const = ops.s_const
+        self.rho = ops.rho
+        self.a1, self.a0 = nm.a1, nm.a0
+        self.h = ops.HG  # (2, 3)
+        self.any_force = bool(ops.force.any())
+        self.keep = ops.keep[:, 0]
+        self.eye_force = ops.eye_force
+        self.load_force = ops.load_force
+        self.blend = ops.blend
+        self.priorT = np.ascontiguousarray(ops.prior.T)  # (n_w, nv + n_w)
+        c = s0.contact
+        self.dofs, self.w, self.dw, self.velocity = c.dofs, c.w, c.dw, c.velocity
+        self.dense_rows = c.width == nb and bool(
+            ((c.dofs == np.arange(nb)) | ((c.w == 0.0) & (c.dw == 0.0))).all()
+        )
+        self.uni = uni
+        self.any_uni = bool(uni.any())
+        self.free = s0.kind != CoupledSystem.FORCE
+        self.active = np.ones((B, n_w), dtype=bool)
+        self.airborne = np.zeros(B, dtype=bool)
+        self.last = np.zeros((B, nb))  # Yᵀλ of the previous step (generalised-α)
+
+    # ------------------------------------------------------------------ per chunk
+
+    def rows(self, lo: int, hi: int):
+        """The shared per-step operators of steps [lo, hi): the dense wheel rows b (m, n_w,
+        nb) and ρN, the wheels' K̂⁻¹ rows Y, and S⁻¹ (m, n_w, n_w)."""
+        m, n_w, nb = hi - lo, self.n_w, self.nb
+        w, dw = self.w[lo:hi], self.dw[lo:hi]
+        bw = w + (self.rho * self.velocity[lo:hi])[:, :, None] * dw
+        if self.dense_rows:
+            N, Bn = np.ascontiguousarray(w), np.ascontiguousarray(bw)
+        else:  # scatter the stencils into dense rows (repeated DOFs add up)
+            flat = (np.arange(m * n_w)[:, None] * nb).reshape(m, n_w, 1) + self.dofs[lo:hi]
+            size = m * n_w * nb
+            N = np.bincount(flat.ravel(), w.ravel(), size).reshape(m, n_w, nb)
+            Bn = np.bincount(flat.ravel(), bw.ravel(), size).reshape(m, n_w, nb)
+        RN = self.rho[None, :, None] * N
+        Y = N * self.kinv if self.inverse is None else N @ self.inverse
+        S = np.matmul(Bn, np.swapaxes(Y, -1, -2)) + self.s_const
+        if self.any_force:
+            S = S * self.keep[:, None] + self.eye_force
+        Sinv = np.linalg.inv(S)
+        return (
+            np.ascontiguousarray(np.swapaxes(Bn, -1, -2)),
+            np.ascontiguousarray(np.swapaxes(RN, -1, -2)),
+            Y,
+            np.ascontiguousarray(np.swapaxes(Sinv, -1, -2)),
+            Sinv,
+        )
+
+    # ------------------------------------------------------------------ per step
+
+    def start(self, lam: np.ndarray, Y: np.ndarray) -> None:
+        """Generalised-α: the loads of the initial contact forces (no advance)."""
+        np.matmul(lam, Y, out=self.last)
+
+    def step(self, cur, lam, BnT, RNT, Y, SinvT, Sinv, e) -> None:
+        """Advance ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place by one step."""
+        nb, nv = self.nb, self.nv
+        if self.db is None:
+            xb = cur.reshape(self.B, 3 * self.n) @ self.RbT
+        else:
+            db = self.db
+            xb = cur[:, 0, :nb] * db[0]
+            xb += cur[:, 1, :nb] * db[1]
+            xb += cur[:, 2, :nb] * db[2]
+        xb += self.const_b
+        xv = cur[:, :, nb:].reshape(self.B, 3 * nv) @ self.RvT
+        xv += self.const_v
+        if self.blend:  # the previous step's contact forces, at their positions, times r
+            xb -= self.blend * self.last
+            xv += lam @ self.priorT
+        h = self.h
+        q, qd, qdd = cur[:, 0], cur[:, 1], cur[:, 2]
+        # the known parts h, g of q̇₁ = a1 q₁ + h, q̈₁ = a0 q₁ + g, from the old state
+        hd = h[0, 0] * q + h[0, 1] * qd
+        hd += h[0, 2] * qdd
+        hdd = h[1, 0] * q + h[1, 1] * qd
+        hdd += h[1, 2] * qdd
+        rhs = xb @ BnT
+        rhs += hd[:, :nb] @ RNT
+        rhs += xv[:, nv:]
+        rhs += e
+        if self.any_force:
+            rhs = rhs * self.keep + self.load_force
+        np.matmul(rhs, SinvT, out=lam)
+        if self.any_uni:
+            redo = (self.airborne | (lam.min(axis=1) < 0.0)) & self.uni
+            if redo.any():
+                for b in np.flatnonzero(redo):
+                    lam[b], self.active[b] = active_set_solve(
+                        Sinv, rhs[b], self.free, self.active[b]
+                    )
+                    self.airborne[b] = not self.active[b].all()
+        np.matmul(lam, Y, out=self.last)
+        np.subtract(xb, self.last, out=q[:, :nb])
+        np.add(xv[:, :nv], lam @ self.ZgT, out=q[:, nb:])
+        np.multiply(q, self.a1, out=qd)
+        qd += hd
+        np.multiply(q, self.a0, out=qdd)
+        qdd += hdd
+
+
+class _DiagonalSolver:
+    """K̂⁻¹ = diag(kinv) as a dense solver for :func:`lagrange_operators` (modal bridges)."""
+
+    predicts_by_inverse = True
+    factorizations = 1
+    solves = 0
+
+    def __init__(self, kinv: np.ndarray):
+        self.kinv = kinv
+
+    @property
+    def inverse(self) -> np.ndarray:
+        return np.diag(self.kinv)
+
+
+def _diagonal(eff):
+    """(1/diag K̂, the (3, nb) diagonals of K̂⁻¹ P_j) if K̂ and the predictor blocks of the
+    bridge are diagonal (modal coordinates), else None."""
+    K = eff.Khat_b.tocsr()
+    if K.shape[0] == 0 or not _is_diagonal(K):
+        return None
+    for P in eff.P_b:
+        if not _is_diagonal(P):
+            return None
+    d = K.diagonal()
+    if not (d > 0).all():
+        return None
+    kinv = 1.0 / d
+    return kinv, np.stack([kinv * P.diagonal() for P in eff.P_b])
+
+
+def _is_diagonal(A) -> bool:
+    A = A.tocoo()
+    return bool(np.all((A.row == A.col) | (A.data == 0.0)))
