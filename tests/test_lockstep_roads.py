@@ -36,6 +36,18 @@ def group(model, bridge=DAMPED, road=ISO_C, seeds=(1, 2, 3, 4), speed=22.0, star
     ]
 
 
+def assert_close(a, e, rel=1e-12):
+    """Nested summaries equal to ``rel`` (numbers) or exactly (the rest)."""
+    if isinstance(e, dict):
+        assert a.keys() == e.keys()
+        for k in e:
+            assert_close(a[k], e[k], rel)
+    elif isinstance(e, float):
+        assert a == pytest.approx(e, rel=rel, nan_ok=True)
+    else:
+        assert a == e
+
+
 def check(preps, tol=1e-10, contact="unilateral"):
     systems = [p.system for p in preps]
     assert shares_geometry(systems)
@@ -101,3 +113,48 @@ def test_different_speeds_do_not_share_geometry():
     # runs at one speed share the arrays themselves (one geometry computed per speed)
     c = group("2-axle-rigid", seeds=(2, 3), speed=20.0)
     assert c[0].contact.w is c[1].contact.w is a[0].contact.w
+
+
+@pytest.mark.parametrize("histories", [False, True])
+def test_group_reducer_equals_solo_reductions(histories):
+    """The reducer of a group that shares its wheel geometry (one product for all runs, one
+    static reference) gives each run what its own reduction gives."""
+    from vbi.quantities import COLUMNS
+    from vbi.reduce import MarchRecord, Reducer
+    from vbi.simulate import reduce_results
+
+    preps = group("5-axle-articulated", seeds=(1, 2, 3))
+    marches = march_lockstep([p.system for p in preps])
+    reducer = Reducer(preps, histories=histories)
+    assert reducer.tables[0] is reducer.tables[2]  # shared
+    march_lockstep([p.system for p in preps], on_chunk=reducer, chunk=45)
+    for b, (p, m) in enumerate(zip(preps, marches, strict=True)):
+        r = reduce_results(p, m, "lagrange", 0.0)
+        light = reducer.results(b, MarchRecord("lagrange", 2, info={"lockstep": 3}), 0.0)
+        for key, *_ in COLUMNS:
+            if key in r.sensors[0].histories:
+                for s_light, s in zip(light.sensors, r.sensors, strict=True):
+                    a, e = s_light.histories[key], s.histories[key]
+                    if np.isnan(e).all():  # (strain without a fibre)
+                        assert np.isnan(a).all()
+                        continue
+                    np.testing.assert_allclose(a, e, rtol=0, atol=1e-12 * np.nanmax(np.abs(e)))
+        np.testing.assert_array_equal(light.contact_force, r.contact_force)
+        a, s = light.summary(), r.summary()
+        assert a["wheels"] == s["wheels"] and a["seeds"] == s["seeds"]
+        assert_close(a["sensors"], s["sensors"])
+        if histories:  # the envelopes: every point of the export mesh
+            for key, q in r.envelope.quantities.items():
+                np.testing.assert_allclose(
+                    light.envelope.quantities[key].dynamic_max,
+                    q.dynamic_max,
+                    rtol=1e-12,
+                    atol=1e-12 * np.abs(q.dynamic_max).max(),
+                )
+    # each run keeps its own static reference (copies: one run's NaNs are not another's)
+    r0 = reducer.results(0, MarchRecord("lagrange", 2), 0.0)
+    r1 = reducer.results(1, MarchRecord("lagrange", 2), 0.0)
+    assert (
+        r0.sensors[0].histories["deflection_static"]
+        is not r1.sensors[0].histories["deflection_static"]
+    )

@@ -217,6 +217,25 @@ class LoadTable:
             )
         return out.reshape(k, self.n_rows)
 
+    def apply_many(self, lo: int, k: int, up: np.ndarray) -> np.ndarray:
+        """(k, B, n_rows): :meth:`apply` of the upward forces ``up`` (k, B, n_w) of B runs
+        that share this table."""
+        n_w = up.shape[2]
+        rows, cols, vals = [], [], []
+        for tb, wb, rb, vb in self.blocks:
+            a, b = np.searchsorted(tb, [lo, lo + k])
+            t = tb[a:b] - lo
+            rows.append(t * self.n_rows + rb[a:b])
+            cols.append(t * n_w + wb[a:b])
+            vals.append(vb[a:b])
+        A = sp.csr_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(k * self.n_rows, k * n_w),
+        )  # duplicates add up
+        by_step = np.ascontiguousarray(np.swapaxes(up, 1, 2)).reshape(k * n_w, -1)
+        out = np.asarray(A @ by_step).reshape(k, self.n_rows, -1)
+        return np.swapaxes(out, 1, 2)
+
     def apply_static(self, loads: np.ndarray, n_t: int, rows: slice, lo: int = 0) -> np.ndarray:
         """(n_t, rows): Σ val P_w of the rows ``rows`` at steps lo … lo + n_t − 1 (P
         compression +: the negated part)."""
@@ -292,14 +311,23 @@ class Reducer:
                     bridge, sensor_points(p.sensors), quantities, skip=key[1]
                 )
             self.ops.append(shared[key])
-        wheels = [wheel_points(p.contact) for p in self.preps]
-        self.tables = [ops.load_table(w) for w, ops in zip(wheels, self.ops, strict=True)]
         # the envelope along the bridge: every point of the export mesh
         self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
         self.env_ops = SensorOperators(
             bridge, self.env_points, [q for q in quantities if q.envelope]
         )
-        self.env_tables = [self.env_ops.load_table(w) for w in wheels]
+        # load tables by wheel geometry: runs that share it (a study's runs at one speed,
+        # whose contact histories share their arrays) share their tables and statics
+        tables: dict[tuple, tuple[LoadTable, LoadTable]] = {}
+        self.tables, self.env_tables = [], []
+        for p, ops in zip(self.preps, self.ops, strict=True):
+            key = (id(ops), id(p.contact.x))
+            if key not in tables:
+                w = wheel_points(p.contact)
+                tables[key] = ops.load_table(w), self.env_ops.load_table(w)
+            self.tables.append(tables[key][0])
+            self.env_tables.append(tables[key][1])
+        self._static_memo: dict[tuple, tuple] = {}
         n_env = self.env_ops.n_rows
         self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
         self.env_min = [np.full(n_env, np.inf) for _ in self.preps]
@@ -322,14 +350,26 @@ class Reducer:
 
         Rows past a run's own length (padding of a lockstep group) are ignored.
         """
+        cohorts: dict[tuple, list[int]] = {}
         for b, p in enumerate(self.preps):
             n_t = len(p.contact.t)
             k = min(n_t, lo + len(states)) - lo
             if k <= 0:
                 continue
-            for s0 in range(0, k, _BLOCK):  # blocks bound the copies of a whole solo march
-                s1 = min(k, s0 + _BLOCK)
-                self._fields(b, lo + s0, states[s0:s1, b], forces[s0:s1, b])
+            cohorts.setdefault((id(self.tables[b]), k), []).append(b)
+        for (_, k), runs in cohorts.items():
+            if len(runs) > 1 and k <= _BLOCK:  # runs sharing their tables: one product
+                self._fields_together(runs, lo, states[:k], forces[:k])
+                continue
+            for b in runs:
+                for s0 in range(0, k, _BLOCK):  # blocks bound the copies of a solo march
+                    s1 = min(k, s0 + _BLOCK)
+                    self._fields(b, lo + s0, states[s0:s1, b], forces[s0:s1, b])
+        for b, p in enumerate(self.preps):
+            n_t = len(p.contact.t)
+            k = min(n_t, lo + len(states)) - lo
+            if k <= 0:
+                continue
             whole = lo == 0 and k == n_t  # the whole run at once: keep views, copy nothing
             if whole:
                 self.force[b] = forces[:, b]
@@ -357,6 +397,33 @@ class Reducer:
                 env += self.env_tables[b].apply(lo, k, up)
             np.maximum(self.env_max[b], env.max(axis=0), out=self.env_max[b])
             np.minimum(self.env_min[b], env.min(axis=0), out=self.env_min[b])
+
+    def _fields_together(
+        self, runs: list[int], lo: int, states: np.ndarray, forces: np.ndarray
+    ) -> None:
+        """:meth:`_fields` of the runs ``runs``, which share operators and load tables, at
+        steps lo … lo + k − 1 (states (k, B, 3, n), forces (k, B, n_w)): one product."""
+        k, nb, r = len(states), self.nb, len(runs)
+        idx = np.asarray(runs)
+        every = len(runs) == states.shape[1]
+        flat = (states if every else states[:, idx])[:, :, :, :nb].reshape(k * r, 3 * nb)
+        up = -(forces if every else forces[:, idx])  # (k, r, n_w) upward forces on the deck
+        ops, table = self.ops[runs[0]], self.tables[runs[0]]
+        if ops.n_rows:
+            values = np.asarray(ops.stack @ flat.T).T.reshape(k, r, ops.n_rows)
+            if not table.empty:
+                values += table.apply_many(lo, k, up)
+            for i, b in enumerate(runs):
+                self.dyn[b][lo : lo + k] = values[:, i]
+        if self.envelopes and self.env_ops.n_rows:
+            env = np.asarray(self.env_ops.stack @ flat.T).T.reshape(k, r, self.env_ops.n_rows)
+            env_table = self.env_tables[runs[0]]
+            if not env_table.empty:
+                env += env_table.apply_many(lo, k, up)
+            top, bottom = env.max(axis=0), env.min(axis=0)
+            for i, b in enumerate(runs):
+                np.maximum(self.env_max[b], top[i], out=self.env_max[b])
+                np.minimum(self.env_min[b], bottom[i], out=self.env_min[b])
 
     def _keep(self, b: int, p, lo: int, k: int, states: np.ndarray, whole: bool) -> None:
         nb, every = self.nb, p.case.output.every
@@ -401,9 +468,21 @@ class Reducer:
     def _statics(self, b: int) -> tuple[dict[str, np.ndarray], dict[str, tuple]]:
         """The static reference of run ``b``, computed in blocks of steps (the static DOF
         history is never held whole): the sensors' static histories (n_t, n_s) by key, and
-        the static (max, min) along the bridge (envelope points) by key."""
-        p, ops, env = self.preps[b], self.ops[b], self.env_ops
+        the static (max, min) along the bridge (envelope points) by key. Runs with the same
+        tables (wheel geometry) and static wheel loads share it (each gets its own copy)."""
+        p = self.preps[b]
         loads = _static_loads(p)
+        key = (id(self.tables[b]), id(self.ops[b]), id(p.contact.w), loads.tobytes())
+        if key not in self._static_memo:
+            self._static_memo[key] = self._compute_statics(b, loads)
+        sensors, extremes = self._static_memo[key]
+        return (
+            {k: v.copy() for k, v in sensors.items()},
+            {k: (a.copy(), c.copy()) for k, (a, c) in extremes.items()},
+        )
+
+    def _compute_statics(self, b: int, loads: np.ndarray):
+        p, ops, env = self.preps[b], self.ops[b], self.env_ops
         n_t = len(p.contact.t)
         sensors = {
             q.key: np.empty((n_t, ops.n_sensors)) for q in ops.quantities if q.static is not None

@@ -22,7 +22,7 @@ from vbi.batch.executors import TLSFiles, check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
 from vbi.batch.store import StudyStore, stale_files
 from vbi.batch.study import Study
-from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, run_batch
+from vbi.batch.worker import KEEP, MAX_GROUP, MAX_ROAD_GROUP, Outcome, RunTask, run_batch
 from vbi.errors import InputError, Problem
 from vbi.io.lock import output_lock
 
@@ -123,15 +123,29 @@ def _open_store(study: Study, out: Path, resume: bool, keep: str | None, overwri
 CASE_CHUNK = 4096
 
 
-def _chunks(study, store: StudyStore, pending: list[int], size: int):
+def _chunks(study, store: StudyStore, pending: list[int], size: int, road_size: int):
     """:func:`_batches` of successive chunks of :data:`CASE_CHUNK` pending runs."""
     for lo in range(0, len(pending), CASE_CHUNK):
-        yield _batches(study, store, pending[lo : lo + CASE_CHUNK], size)
+        yield _batches(study, store, pending[lo : lo + CASE_CHUNK], size, road_size)
 
 
-def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
+def _road_key(data: dict) -> str:
+    """Equal for runs that differ in their road only (one wheel geometry: the worker marches
+    them with shared per-step operators, :mod:`vbi.coupling.lockstep_roads`)."""
+    return json.dumps(
+        {k: v for k, v in data.items() if k not in ("name", "description", "road")},
+        sort_keys=True,
+        default=str,
+    )
+
+
+def _batches(study: Study, store: StudyStore, pending: list[int], size: int, road_size: int):
     """Tasks grouped for lockstep, sorted by speed within a group, cut into batches; and
-    the runs whose case could not even be expanded (failed outcomes)."""
+    the runs whose case could not even be expanded (failed outcomes).
+
+    Runs that differ only in their road (a study's repeats at one speed) go to batches of
+    their own of up to ``road_size`` runs (at least two); the others to batches of ``size``.
+    """
     cache: dict = {}
     groups: dict[str, list[RunTask]] = {}
     failed = []
@@ -147,6 +161,18 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int):
     batches, rest = [], []
     for tasks in groups.values():
         tasks.sort(key=lambda t: (-_speed(t.case), t.index))
+        if road_size > size:
+            same: dict[str, list[RunTask]] = {}
+            for t in tasks:
+                same.setdefault(_road_key(t.case), []).append(t)
+            tasks = []
+            for members in same.values():
+                if len(members) < 2 * size:
+                    tasks.extend(members)
+                    continue
+                n_batches = math.ceil(len(members) / road_size)
+                step = math.ceil(len(members) / n_batches)
+                batches.extend(members[k : k + step] for k in range(0, len(members), step))
         full = len(tasks) - len(tasks) % size
         batches.extend(tasks[k : k + size] for k in range(0, full, size))
         rest.extend(tasks[full:])
@@ -222,9 +248,9 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
         pending = [i for i in range(study.n_runs) if i not in store.done]
         with open_pool(scheduler, jobs, tls) as pool:
             description = pool.description
-            size = batch_size or max(
-                1, min(MAX_GROUP, math.ceil(len(pending) / (4 * pool.workers)))
-            )
+            share = math.ceil(len(pending) / (4 * pool.workers))  # 4 batches a worker
+            size = batch_size or max(1, min(MAX_GROUP, share))
+            road_size = batch_size or max(1, min(MAX_ROAD_GROUP, share))
             if on_start is not None:
                 on_start(len(pending), before, description)
 
@@ -245,7 +271,7 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
                 if progress is not None:
                     progress(len(outcomes), bad)
 
-            chunks = _chunks(study, store, pending, size)
+            chunks = _chunks(study, store, pending, size, road_size)
             queue: list = []
 
             def next_batch():

@@ -31,6 +31,10 @@ MAX_GROUP_BYTES = 256 * 2**20
 #: Most runs marched in one lockstep group (beyond it, cache misses outweigh the gain).
 MAX_GROUP = 32
 
+#: Most runs marched in one lockstep group of runs that differ in their road only (they
+#: share every per-step operator: the cost per run and step is a share of a few products).
+MAX_ROAD_GROUP = 256
+
 
 @dataclass(frozen=True)
 class RunTask:
@@ -184,7 +188,12 @@ def _run_bytes(prep, keep: str) -> int:
 
 
 def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list]:
-    """Split runs with equal fingerprints into lockstep groups bounded in size and memory."""
+    """Split runs with equal fingerprints into lockstep groups bounded in size and memory.
+
+    Runs that also share their wheel geometry (the same arrays: equal motions on one bridge
+    model, :func:`vbi.contact.contact_history`) form groups of their own of up to
+    :data:`MAX_ROAD_GROUP` runs; the others are grouped by length.
+    """
     from vbi.coupling.lockstep import system_fingerprint
 
     by_key: dict[str, list] = {}
@@ -192,14 +201,31 @@ def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list
         by_key.setdefault(system_fingerprint(item[1].system), []).append(item)
     groups = []
     for members in by_key.values():
-        members.sort(key=lambda it: len(it[1].contact.t))
-        group: list = []
+        same: dict[int, list] = {}
         for item in members:
-            size = (len(group) + 1) * _run_bytes(item[1], keep)
-            if group and (len(group) >= max_group or size > max_bytes):
-                groups.append(group)
-                group = []
-            group.append(item)
+            same.setdefault(id(item[1].contact.w), []).append(item)
+        rest = []
+        for shared in same.values():
+            if len(shared) < 2:
+                rest.extend(shared)
+                continue
+            groups.extend(_cut(shared, keep, max_bytes, max(max_group, MAX_ROAD_GROUP)))
+        rest.sort(key=lambda it: len(it[1].contact.t))
+        groups.extend(_cut(rest, keep, max_bytes, max_group))
+    return groups
+
+
+def _cut(members: list, keep: str, max_bytes: int, max_group: int) -> list[list]:
+    """Consecutive groups of ``members`` of at most ``max_group`` runs and ``max_bytes``."""
+    groups: list[list] = []
+    group: list = []
+    for item in members:
+        size = (len(group) + 1) * _run_bytes(item[1], keep)
+        if group and (len(group) >= max_group or size > max_bytes):
+            groups.append(group)
+            group = []
+        group.append(item)
+    if group:
         groups.append(group)
     return groups
 

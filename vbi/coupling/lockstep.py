@@ -30,7 +30,7 @@ import numpy as np
 
 from vbi.bridge import solvers
 from vbi.bridge.solvers import DenseBridgeSolver
-from vbi.coupling.divergence import first_divergence, force_scale
+from vbi.coupling.divergence import FORCE_BOUND, first_divergence, force_scale
 from vbi.coupling.effective import effective_matrices, lagrange_operators
 from vbi.coupling.errors import MarchFailed
 from vbi.coupling.initial import initial_state
@@ -350,6 +350,13 @@ class _RoadsPath:
 
 def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:
     """Raise :class:`MarchFailed` naming the first run of the group that diverged in a chunk."""
+    m = hi - lo
+    with np.errstate(invalid="ignore"):  # (NaN forces: no constitutive force, ignored)
+        if (
+            np.isfinite(buf_q[:m]).all()
+            and not (np.abs(buf_f[:m]) > FORCE_BOUND * np.asarray(scales)[None, :, None]).any()
+        ):
+            return  # the whole group at once; padded steps are finite too
     for b, t in enumerate(lengths):
         k = min(hi, t) - lo
         if k <= 0:
