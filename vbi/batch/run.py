@@ -129,6 +129,10 @@ def _chunks(study, store: StudyStore, pending: list[int], size: int, road_size: 
         yield _batches(study, store, pending[lo : lo + CASE_CHUNK], size, road_size)
 
 
+#: Fewest runs of one wheel geometry that get batches of their own.
+_MIN_ROAD_GROUP = 4
+
+
 def _road_key(data: dict) -> str:
     """Equal for runs that differ in their road only (one wheel geometry: the worker marches
     them with shared per-step operators, :mod:`vbi.coupling.lockstep_roads`)."""
@@ -144,7 +148,8 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int, roa
     the runs whose case could not even be expanded (failed outcomes).
 
     Runs that differ only in their road (a study's repeats at one speed) go to batches of
-    their own of up to ``road_size`` runs (at least two); the others to batches of ``size``.
+    their own of up to ``road_size`` runs (when there are at least :data:`_MIN_ROAD_GROUP`);
+    the others to batches of ``size``.
     """
     cache: dict = {}
     groups: dict[str, list[RunTask]] = {}
@@ -167,7 +172,7 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int, roa
                 same.setdefault(_road_key(t.case), []).append(t)
             tasks = []
             for members in same.values():
-                if len(members) < 2 * size:
+                if len(members) < _MIN_ROAD_GROUP:
                     tasks.extend(members)
                     continue
                 n_batches = math.ceil(len(members) / road_size)

@@ -117,7 +117,24 @@ def period_points(dx: float, n_low: float, count: int) -> int:
 
 
 def amplitudes(n_points: int, dx: float, gd0: float, waviness: float, band: Sequence[float]):
-    """Harmonic indices k and amplitudes A_k (m) of a period of ``n_points`` samples."""
+    """Harmonic indices k and amplitudes A_k (m) of a period of ``n_points`` samples (the
+    same for every seed: the last ones computed are kept, read-only)."""
+    key = (int(n_points), float(dx), float(gd0), float(waviness), *map(float, band))
+    hit = _AMPLITUDES.get(key)
+    if hit is None:
+        hit = _amplitudes(n_points, dx, gd0, waviness, band)
+        for a in hit:
+            a.flags.writeable = False
+        if len(_AMPLITUDES) >= 16:
+            del _AMPLITUDES[next(iter(_AMPLITUDES))]
+        _AMPLITUDES[key] = hit
+    return hit
+
+
+_AMPLITUDES: dict = {}
+
+
+def _amplitudes(n_points: int, dx: float, gd0: float, waviness: float, band: Sequence[float]):
     period = n_points * dx
     k = np.arange(1, (n_points - 1) // 2 + 1)
     lo = np.maximum((k - 0.5) / period, band[0])

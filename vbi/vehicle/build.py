@@ -41,6 +41,22 @@ def build_vehicles(spec) -> tuple[VehicleModel, ...]:
     front axle ``towed.offset`` [m] behind the lead's front axle (the paper's Figure 3). Its name
     defaults to ``<lead name>-towed``.
     """
+    hit = _BUILT.get(id(spec))
+    if hit is not None and hit[0] is spec:  # specs are immutable: a study's runs share one
+        return hit[1]
+    models = _build_vehicles(spec)
+    if len(_BUILT) >= 64:
+        del _BUILT[next(iter(_BUILT))]
+    _BUILT[id(spec)] = (spec, models)
+    return models
+
+
+#: The models of the last vehicle specs built, by the spec's identity (held, so that the
+#: identity is not reused).
+_BUILT: dict = {}
+
+
+def _build_vehicles(spec) -> tuple[VehicleModel, ...]:
     lead = build_vehicle(spec)
     towed = getattr(spec, "towed", None)
     if towed is None:

@@ -90,6 +90,8 @@ class VehicleModel:
     weights: np.ndarray
     offset: float = 0.0
     fixed_loads: np.ndarray | None = field(default=None)
+    #: static states by g (the model is immutable; a study builds it once per process)
+    _statics: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         for name in (
@@ -154,6 +156,14 @@ class VehicleModel:
 
     def static_state(self, g: float = STANDARD_GRAVITY) -> np.ndarray:
         """Displacements z0 [m, rad] at rest under gravity on a flat rigid road (r = 0)."""
+        key = float(g)
+        if key not in self._statics:
+            z = self._static_state(g)
+            z.flags.writeable = False
+            self._statics[key] = z
+        return self._statics[key].copy()
+
+    def _static_state(self, g: float) -> np.ndarray:
         z = np.zeros(self.n_dofs)
         free = self._free()
         if free.any():
