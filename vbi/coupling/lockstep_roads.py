@@ -7,12 +7,14 @@ built from the contact rows: the wheels' rows of K̂⁻¹, ``Y = N K̂⁻¹``, a
 small contact system ``S = diag(1/D) + b K̂⁻¹ Nᵀ``. They are computed once per step for the
 whole group (not once per run), and each step is a few matrix products over the run axis:
 
-* the prediction ``q̄ = R [q, q̇, q̈] + c``: one product (B, 3n) × (3n, nb) for the bridge (or
-  three scalings for a bridge whose K̂ and predictor blocks are diagonal: modal coordinates)
-  and one (B, 3nv) × (3nv, nv + n_w) for the vehicles and their contact rows;
-* the contact right-hand side ``b q̄ + ρ N h + V + e``: two products with the dense (n_w, nb)
-  wheel rows of the step (b = N + ρ ẋ N′);
-* ``λ = S⁻¹ rhs``, then ``q₁ = q̄ − Yᵀ λ`` (bridge) and ``z̄ + Z_g λ`` (vehicles).
+* the bridge's predictor load ``g = Σ_j P_j [q, q̇, q̈]_j`` (sparse products; q̄_b = K̂⁻¹ g is
+  never formed), or, for a bridge whose K̂ and predictor blocks are diagonal (modal
+  coordinates), ``q̄_b`` itself by three scalings; one product (B, 3nv) × (3nv, nv + n_w)
+  for the vehicles and their contact rows;
+* the contact right-hand side ``b q̄ + ρ N h + V + e``: products with the step's dense
+  (n_w, nb) rows ``b K̂⁻¹`` (b = N + ρ ẋ N′) and ρN;
+* ``λ = S⁻¹ rhs``, then ``q₁ = K̂⁻¹ (g − Nᵀλ)``, the step's one product with K̂⁻¹ (bridge),
+  and ``z̄ + Z_g λ`` (vehicles).
 
 The algebra is that of :mod:`vbi.coupling.lockstep` (and of the ``lagrange`` method); only
 the road term ``e`` differs between runs. Every run equals its solo march to round-off.
@@ -23,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import scipy.sparse as sp
 
 from vbi.bridge.solvers import DenseBridgeSolver
 from vbi.coupling.effective import effective_matrices, lagrange_operators
@@ -84,11 +87,12 @@ class RoadGroup:
             self.work.solves += solver.solves
             self.kinv, self.inverse = None, ops.solver.inverse
             self.db = None
-            self.RbT = np.ascontiguousarray(ops.R[:nb].T)  # (3n, nb); zero vehicle rows
+            # g = Σ_j P_j [q, q̇, q̈]_j, the bridge's predictor load (K̂ q̄ = g): sparse
+            self.PT = sp.vstack([P.T for P in eff.P_b], format="csr")  # (3 nb, nb)
         self.factorizations = self.work.factorizations
         vcols = np.concatenate([np.arange(j * n + nb, (j + 1) * n) for j in range(3)])
         self.RvT = np.ascontiguousarray(ops.R[nb:, vcols].T)  # (3nv, nv + n_w)
-        self.const_b = ops.const[:nb].copy()
+        # (the bridge's prediction has no constant part: gravity loads the vehicles)
         self.const_v = ops.const[nb:].copy()
         self.ZgT = np.ascontiguousarray(ops.Zg.T)  # (n_w, nv)
         self.s_const = ops.s_const
@@ -111,13 +115,15 @@ class RoadGroup:
         self.free = s0.kind != CoupledSystem.FORCE
         self.active = np.ones((B, n_w), dtype=bool)
         self.airborne = np.zeros(B, dtype=bool)
-        self.last = np.zeros((B, nb))  # Yᵀλ of the previous step (generalised-α)
+        # of the previous step (generalised-α): K̂⁻¹Nᵀλ (diagonal bridge) or Nᵀλ (dense)
+        self.last = np.zeros((B, nb))
 
     # ------------------------------------------------------------------ per chunk
 
     def rows(self, lo: int, hi: int):
-        """The shared per-step operators of steps [lo, hi): the dense wheel rows b (m, n_w,
-        nb) and ρN, the wheels' K̂⁻¹ rows Y, and S⁻¹ (m, n_w, n_w)."""
+        """The shared per-step operators of steps [lo, hi) (m steps): ``(A, ρNᵀ, C, S⁻ᵀ,
+        S⁻¹)`` with A = bᵀ (nb, n_w) and C = Y = N K̂⁻¹ (n_w, nb) for a diagonal bridge, A =
+        (b K̂⁻¹)ᵀ and C = N for a dense one; each with a leading step axis."""
         m, n_w, nb = hi - lo, self.n_w, self.nb
         w, dw = self.w[lo:hi], self.dw[lo:hi]
         bw = w + (self.rho * self.velocity[lo:hi])[:, :, None] * dw
@@ -129,36 +135,44 @@ class RoadGroup:
             N = np.bincount(flat.ravel(), w.ravel(), size).reshape(m, n_w, nb)
             Bn = np.bincount(flat.ravel(), bw.ravel(), size).reshape(m, n_w, nb)
         RN = self.rho[None, :, None] * N
-        Y = N * self.kinv if self.inverse is None else N @ self.inverse
-        S = np.matmul(Bn, np.swapaxes(Y, -1, -2)) + self.s_const
+        if self.inverse is None:
+            Y = N * self.kinv
+            S = np.matmul(Bn, np.swapaxes(Y, -1, -2))
+            A, C = Bn, Y
+        else:
+            Yb = Bn @ self.inverse  # b K̂⁻¹ (K̂⁻¹ symmetric)
+            S = np.matmul(Yb, np.swapaxes(N, -1, -2))
+            A, C = Yb, N
+        S += self.s_const
         if self.any_force:
             S = S * self.keep[:, None] + self.eye_force
         Sinv = np.linalg.inv(S)
         return (
-            np.ascontiguousarray(np.swapaxes(Bn, -1, -2)),
+            np.ascontiguousarray(np.swapaxes(A, -1, -2)),
             np.ascontiguousarray(np.swapaxes(RN, -1, -2)),
-            Y,
+            C,
             np.ascontiguousarray(np.swapaxes(Sinv, -1, -2)),
             Sinv,
         )
 
     # ------------------------------------------------------------------ per step
 
-    def start(self, lam: np.ndarray, Y: np.ndarray) -> None:
+    def start(self, lam: np.ndarray, C: np.ndarray) -> None:
         """Generalised-α: the loads of the initial contact forces (no advance)."""
-        np.matmul(lam, Y, out=self.last)
+        np.matmul(lam, C, out=self.last)
 
-    def step(self, cur, lam, BnT, RNT, Y, SinvT, Sinv, e) -> None:
-        """Advance ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place by one step."""
+    def step(self, cur, lam, A, RNT, C, SinvT, Sinv, e) -> None:
+        """Advance ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place by one step (the operators
+        of :meth:`rows` at this step; ``e`` (B, n_w) the road terms)."""
         nb, nv = self.nb, self.nv
-        if self.db is None:
-            xb = cur.reshape(self.B, 3 * self.n) @ self.RbT
-        else:
+        dense = self.db is None
+        if dense:  # the predictor load g; q̄_b = K̂⁻¹ g is never formed
+            xb = np.ascontiguousarray(cur[:, :, :nb]).reshape(self.B, 3 * nb) @ self.PT
+        else:  # q̄_b itself, by scalings
             db = self.db
             xb = cur[:, 0, :nb] * db[0]
             xb += cur[:, 1, :nb] * db[1]
             xb += cur[:, 2, :nb] * db[2]
-        xb += self.const_b
         xv = cur[:, :, nb:].reshape(self.B, 3 * nv) @ self.RvT
         xv += self.const_v
         if self.blend:  # the previous step's contact forces, at their positions, times r
@@ -171,7 +185,7 @@ class RoadGroup:
         hd += h[0, 2] * qdd
         hdd = h[1, 0] * q + h[1, 1] * qd
         hdd += h[1, 2] * qdd
-        rhs = xb @ BnT
+        rhs = xb @ A  # b q̄ (dense: (b K̂⁻¹) g)
         rhs += hd[:, :nb] @ RNT
         rhs += xv[:, nv:]
         rhs += e
@@ -186,8 +200,11 @@ class RoadGroup:
                         Sinv, rhs[b], self.free, self.active[b]
                     )
                     self.airborne[b] = not self.active[b].all()
-        np.matmul(lam, Y, out=self.last)
-        np.subtract(xb, self.last, out=q[:, :nb])
+        np.matmul(lam, C, out=self.last)  # Nᵀλ (dense) or K̂⁻¹Nᵀλ
+        if dense:  # q₁ = K̂⁻¹ (g − Nᵀλ): the one product with K̂⁻¹ of the step
+            np.matmul(xb - self.last, self.inverse, out=q[:, :nb])
+        else:
+            np.subtract(xb, self.last, out=q[:, :nb])
         np.add(xv[:, :nv], lam @ self.ZgT, out=q[:, nb:])
         np.multiply(q, self.a1, out=qd)
         qd += hd

@@ -179,6 +179,23 @@ def assemble_system(
     gravity : float
         Acceleration of gravity (m/s²).
     """
+    key = (id(bridge), tuple(id(v) for v in vehicles), float(gravity))
+    hit = _BLOCKS.get(key)
+    fresh = hit is None or hit[0] is not bridge
+    if fresh or any(a is not b for a, b in zip(hit[1], vehicles, strict=True)):
+        hit = (bridge, tuple(vehicles), _constant_blocks(bridge, vehicles, gravity))
+        if len(_BLOCKS) >= 16:
+            del _BLOCKS[next(iter(_BLOCKS))]
+        _BLOCKS[key] = hit
+    return CoupledSystem(**hit[2], contact=contact, newmark=newmark)
+
+
+#: The constant blocks of the last bridge and vehicle models assembled (models are
+#: immutable: the runs of a study that share them share their blocks, read-only).
+_BLOCKS: dict = {}
+
+
+def _constant_blocks(bridge, vehicles: Sequence, gravity: float) -> dict:
     sizes = [v.M.shape[0] for v in vehicles]
     nv = int(sum(sizes))
     n_wheels = sum(v.n_wheels for v in vehicles)
@@ -221,7 +238,7 @@ def assemble_system(
         row += m
         col += n
     Mv = _block_diag([np.asarray(v.M, float) for v in vehicles], nv)
-    return CoupledSystem(
+    blocks = dict(
         Mb=sp.csc_matrix(bridge.M),
         Cb=sp.csc_matrix(bridge.C),
         Kb=sp.csc_matrix(bridge.K),
@@ -237,6 +254,8 @@ def assemble_system(
         kind=kind,
         fixed_load=fixed,
         gravity=np.concatenate(grav) if grav else np.zeros(0),
-        contact=contact,
-        newmark=newmark,
     )
+    for value in blocks.values():
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
+    return blocks
