@@ -217,8 +217,12 @@ class ModalBridge:
         return self.source.default_sensors()
 
     def export_mesh(self) -> ExportMesh:
-        points, cells, shapes = self.source.export()
-        return ExportMesh(np.asarray(points, float), tuple(cells), sp.csr_matrix(shapes))
+        if "export_mesh" not in self._cache:  # (the reducer asks for it every run)
+            points, cells, shapes = self.source.export()
+            self._cache["export_mesh"] = ExportMesh(
+                np.asarray(points, float), tuple(cells), sp.csr_matrix(shapes)
+            )
+        return self._cache["export_mesh"]
 
     def effective_solver(self, Khat):
         """Diagonal K̂ (the modal equations are uncoupled): K̂⁻¹ = diag(1/K̂_ii)."""

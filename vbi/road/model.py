@@ -75,9 +75,12 @@ class Road:
         x = np.asarray(x, dtype=float)
         tracks = self._check_tracks(track)
         self._check_range(x)
+        shape = np.broadcast_shapes(x.shape, tracks.shape)
+        if tracks.ndim and tracks.size and tracks.min() == tracks.max():
+            tracks = tracks.reshape(-1)[0]  # one track (a planar vehicle): no masks
         if tracks.ndim == 0:
             out = getattr(self.surfaces[int(tracks)], what)(x)
-            return np.broadcast_to(out, np.broadcast_shapes(x.shape, ())).copy()[()]
+            return np.broadcast_to(out, shape).copy()[()]
         xb, tb = np.broadcast_arrays(x, tracks)
         out = np.empty(xb.shape)
         for k in np.unique(tb):
