@@ -1,9 +1,11 @@
-"""Throughput of ``vbi batch`` (issue #8): run-steps per second, serial, lockstep, pool.
+"""Throughput of ``vbi batch`` (issues #8, #15): run-steps per second, serial, lockstep, pool.
 
-The study: 1,000 crossings of the planar 5-axle articulated truck over ``ss-25m`` (40
-elements, dt = 1 ms) at 50 speeds from 10 to 35 m/s, 20 ISO 8608 class B roads each (every
-run its own seed), the front axle starting 13 m before the bridge (the whole truck on the
-approach), summaries kept. Modes:
+The study: ``--runs`` crossings (default 10,000) of the planar 5-axle articulated truck over
+``ss-25m`` (40 elements, dt = 1 ms) at 50 speeds from 10 to 35 m/s, ``runs / 50`` ISO 8608
+class B roads each (every run its own seed), the front axle starting 13 m before the bridge
+(the whole truck on the approach), summaries kept. Issue 15's targets: the 10,000 crossings in
+<= 60 s (>= 420,000 run-steps/s) on 2 cores, the whole process tree's peak memory <= 1 GB.
+Modes:
 
 * ``serial``: one process, every run marched alone (a sample of runs);
 * ``lockstep``: one process, runs marched in lockstep groups (a sample of runs);
@@ -13,9 +15,12 @@ approach), summaries kept. Modes:
   study (process start, imports, YAML and the run, each time).
 
 A run-step is one time step of one crossing. Peak memory is the largest resident set (VmHWM)
-of the parent and of any worker process.
+of the parent and of any worker process; the tree's peak is bounded by the parent's plus the
+workers' peaks. The load average of the machine is printed beside each figure (on a busy
+machine the figures are lower bounds of what vbi does).
 
-    .venv/bin/python benchmarks/batch.py [-j 2] [--sample 100] [--processes 20] [--json]
+    .venv/bin/python benchmarks/batch.py [-j 2] [--runs 10000] [--sample 100] [--processes 20]
+        [--only pool] [--json]
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from vbi.batch import load_study, run_study
 from vbi.commands._common import format_table
 
 STUDY = """\
-name: bench-1000
+name: bench
 base:
   name: bench
   bridge: ss-25m
@@ -46,9 +51,13 @@ base:
   solver: {coupling: lagrange, dt: 1.0e-3}
 sweep:
   vehicles[0].speed: {from: 10, to: 35, num: 50}
-repeats: 20
+repeats: REPEATS
 seed: 2026
 """
+
+#: Issue 15's targets for the 10,000-crossing study on 2 cores.
+TARGET_RUN_STEPS_PER_S = 420_000
+TARGET_TREE_MIB = 1024
 
 
 def _descendants(pid: int) -> list[int]:
@@ -121,7 +130,7 @@ def _sample_study(directory: Path, sample: int) -> Path:
     """A study of ``sample`` runs spread over the same speeds (repeats fewer)."""
     repeats = max(1, sample // 50)
     path = directory / f"sample-{sample}.yaml"
-    path.write_text(STUDY.replace("repeats: 20", f"repeats: {repeats}"))
+    path.write_text(STUDY.replace("REPEATS", str(repeats)))
     return path
 
 
@@ -164,19 +173,25 @@ def main(argv=None) -> int:
     parser.add_argument("-j", "--jobs", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--sample", type=int, default=100, help="runs of the 1-process modes")
     parser.add_argument("--processes", type=int, default=20, help="separate vbi run processes")
+    parser.add_argument("--runs", type=int, default=10000, help="crossings of the pool study")
+    parser.add_argument(
+        "--only", choices=("serial", "lockstep", "pool", "vbi run"), action="append"
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    modes = args.only or ["serial", "lockstep", "pool", "vbi run"]
     rows, data = [], {}
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
-        (d / "study.yaml").write_text(STUDY)
-        full = load_study(str(d / "study.yaml"))
+        full = load_study(str(_sample_study(d, args.runs)))
         sample = load_study(str(_sample_study(d, args.sample)))
         for mode, study, options in (
             ("serial", sample, {"jobs": 1, "lockstep": False}),
             ("lockstep", sample, {"jobs": 1}),
             ("pool", full, {"jobs": args.jobs}),
         ):
+            if mode not in modes:
+                continue
             with PeakMemory() as memory:
                 wall, steps, failed = _run(study, d / f"{mode}.h5", **options)
             data[mode] = {
@@ -187,26 +202,34 @@ def main(argv=None) -> int:
                 "s_per_crossing": wall / study.n_runs,
                 "failed": failed,
                 "worker_peak_mib": memory.worker_bytes / 2**20,
+                "workers_peak_sum_mib": sum(memory.peak.values()) / 2**20,
+                "load_average": os.getloadavg()[0],
             }
-        wall, steps = _separate_processes(d, args.processes)
-        data["vbi run"] = {
-            "runs": args.processes,
-            "run_steps": steps,
-            "wall_s": wall,
-            "run_steps_per_s": steps / wall,
-            "s_per_crossing": wall / args.processes,
-            "failed": 0,
-            "worker_peak_mib": 0.0,
-        }
+        if "vbi run" in modes:
+            wall, steps = _separate_processes(d, args.processes)
+            data["vbi run"] = {
+                "runs": args.processes,
+                "run_steps": steps,
+                "wall_s": wall,
+                "run_steps_per_s": steps / wall,
+                "s_per_crossing": wall / args.processes,
+                "failed": 0,
+                "worker_peak_mib": 0.0,
+                "workers_peak_sum_mib": 0.0,
+                "load_average": os.getloadavg()[0],
+            }
     data["parent_peak_mib"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    data["speedup_per_crossing_vs_vbi_run"] = (
-        data["vbi run"]["s_per_crossing"] / data["pool"]["s_per_crossing"]
-    )
-    data["pool_study_wall_s"] = data["pool"]["wall_s"]
+    if "vbi run" in data and "pool" in data:
+        data["speedup_per_crossing_vs_vbi_run"] = (
+            data["vbi run"]["s_per_crossing"] / data["pool"]["s_per_crossing"]
+        )
+    if "pool" in data:
+        data["pool_study_wall_s"] = data["pool"]["wall_s"]
+        data["tree_peak_mib"] = data["parent_peak_mib"] + data["pool"]["workers_peak_sum_mib"]
     if args.json:
         print(json.dumps(data, indent=2))
         return 0
-    for mode in ("serial", "lockstep", "pool", "vbi run"):
+    for mode in modes:
         e = data[mode]
         rows.append(
             [
@@ -217,6 +240,7 @@ def main(argv=None) -> int:
                 e["run_steps_per_s"],
                 e["s_per_crossing"] * 1e3,
                 e["worker_peak_mib"],
+                e["load_average"],
             ]
         )
     print(
@@ -229,16 +253,25 @@ def main(argv=None) -> int:
                 "run-steps/s",
                 "ms/crossing",
                 "worker peak [MiB]",
+                "load avg",
             ],
             rows,
         )
     )
-    print(
-        f"\npool on {args.jobs} workers: the {data['pool']['runs']} crossings in "
-        f"{data['pool']['wall_s']:.1f} s; cost per crossing "
-        f"{data['speedup_per_crossing_vs_vbi_run']:.0f} x lower than separate vbi run "
-        f"processes; parent peak {data['parent_peak_mib']:.0f} MiB"
-    )
+    if "pool" in data:
+        p = data["pool"]
+        print(
+            f"\npool on {args.jobs} workers: the {p['runs']} crossings in {p['wall_s']:.1f} s, "
+            f"{p['run_steps_per_s']:,.0f} run-steps/s (target >= {TARGET_RUN_STEPS_PER_S:,} "
+            f"for 10,000 on 2 cores); peak memory of the tree <= {data['tree_peak_mib']:.0f} "
+            f"MiB (parent {data['parent_peak_mib']:.0f} MiB; target <= {TARGET_TREE_MIB} MiB); "
+            f"load average {p['load_average']:.2f}"
+        )
+    if "speedup_per_crossing_vs_vbi_run" in data:
+        print(
+            f"cost per crossing {data['speedup_per_crossing_vs_vbi_run']:.0f} x lower than "
+            "separate vbi run processes"
+        )
     return 0
 
 
