@@ -184,6 +184,24 @@ class SensorOperators:
         return out
 
 
+def sensor_operators(bridge, points: np.ndarray, quantities, skip=()) -> SensorOperators:
+    """:class:`SensorOperators` of ``bridge`` at ``points``, shared by the runs of a process
+    that ask for the same ones (bridge models are immutable; the operators are only read)."""
+    points = np.ascontiguousarray(points, float)
+    key = (id(bridge), points.tobytes(), points.shape, tuple(map(id, quantities)), tuple(skip))
+    hit = _OPERATORS.get(key)
+    if hit is None or hit[0] is not bridge or hit[1] != tuple(quantities):
+        hit = (bridge, tuple(quantities), SensorOperators(bridge, points, quantities, skip))
+        if len(_OPERATORS) >= 32:
+            del _OPERATORS[next(iter(_OPERATORS))]
+        _OPERATORS[key] = hit
+    return hit[2]
+
+
+#: The sensor operators built last, by bridge model (held), points, quantities and skips.
+_OPERATORS: dict = {}
+
+
 @dataclass(frozen=True)
 class LoadTable:
     """Wheel-force coefficients, one block per quantity, each as triplets in step order:
@@ -307,14 +325,12 @@ class Reducer:
         for p in self.preps:
             key = _key(p)
             if key not in shared:
-                shared[key] = SensorOperators(
-                    bridge, sensor_points(p.sensors), quantities, skip=key[1]
-                )
+                shared[key] = sensor_operators(bridge, sensor_points(p.sensors), quantities, key[1])
             self.ops.append(shared[key])
         # the envelope along the bridge: every point of the export mesh
         self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
-        self.env_ops = SensorOperators(
-            bridge, self.env_points, [q for q in quantities if q.envelope]
+        self.env_ops = sensor_operators(
+            bridge, self.env_points, tuple(q for q in quantities if q.envelope)
         )
         # load tables by wheel geometry: runs that share it (a study's runs at one speed,
         # whose contact histories share their arrays) share their tables and statics
