@@ -158,3 +158,38 @@ def test_group_reducer_equals_solo_reductions(histories):
         r0.sensors[0].histories["deflection_static"]
         is not r1.sensors[0].histories["deflection_static"]
     )
+
+
+def test_runs_with_their_own_vehicles_march_together():
+    """Traffic events: trucks of one class scaled to other weights and spacings, at other
+    speeds on other roads. One shape (DOFs, wheels), so one lockstep group with a vehicle
+    block per run; each run equals its solo march."""
+    from vbi.config import load_document
+    from vbi.coupling.lockstep import shape_fingerprint, system_fingerprint
+    from vbi.traffic.fleet import scaled_vehicle
+
+    parent = load_document("5-axle-articulated", "vehicle").data
+    trucks = [
+        (None, None, 22.0),
+        (3.2e5, np.array([0.12, 0.22, 0.22, 0.22, 0.22]), 27.0),
+        (2.1e5, np.array([0.2, 0.25, 0.25, 0.15, 0.15]), 17.5),
+    ]
+    preps = []
+    for k, (weight, shares, speed) in enumerate(trucks):
+        model = scaled_vehicle(parent, weight, shares, None, f"t{k}")
+        case = make_case(
+            bridge=DAMPED,
+            vehicles=[{"model": model, "speed": speed, "start": -18.0}],
+            road=ISO_C,
+            solver={"dt": 2e-3, "newmark": "generalized-alpha"},
+        )
+        preps.append(prepare(case, seed=k))
+    systems = [p.system for p in preps]
+    assert len({system_fingerprint(s) for s in systems}) == 3  # three vehicles
+    assert len({shape_fingerprint(s) for s in systems}) == 1  # one shape
+    assert len({len(s.contact.t) for s in systems}) == 3  # and three lengths (padding)
+    solo = [march(s, "lagrange") for s in systems]
+    lock = march_lockstep(systems, chunk=41)
+    for s, m in zip(solo, lock, strict=True):
+        assert rel(m.state[:, 0], s.state[:, 0]) < 1e-10
+        assert rel(m.contact_force, s.contact_force) < 1e-10

@@ -188,22 +188,26 @@ def _run_bytes(prep, keep: str) -> int:
 
 
 def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list]:
-    """Split runs with equal fingerprints into lockstep groups bounded in size and memory.
+    """Split runs with equal shape fingerprints (bridge, time step, vehicle DOFs and wheels:
+    :func:`~vbi.coupling.lockstep.shape_fingerprint`) into lockstep groups bounded in size
+    and memory.
 
-    Runs that also share their wheel geometry (the same arrays: equal motions on one bridge
-    model, :func:`vbi.contact.contact_history`) form groups of their own of up to
-    :data:`MAX_ROAD_GROUP` runs; the others are grouped by length.
+    Runs that also share their vehicles and wheel geometry (the same arrays: equal motions on
+    one bridge model, :func:`vbi.contact.contact_history`) form groups of their own of up to
+    :data:`MAX_ROAD_GROUP` runs; the others (traffic events: each its own trucks) are grouped
+    by length, each with its own vehicle blocks.
     """
-    from vbi.coupling.lockstep import system_fingerprint
+    from vbi.coupling.lockstep import shape_fingerprint, system_fingerprint
 
     by_key: dict[str, list] = {}
     for item in items:
-        by_key.setdefault(system_fingerprint(item[1].system), []).append(item)
+        by_key.setdefault(shape_fingerprint(item[1].system), []).append(item)
     groups = []
     for members in by_key.values():
-        same: dict[int, list] = {}
+        same: dict[tuple, list] = {}
         for item in members:
-            same.setdefault(id(item[1].contact.w), []).append(item)
+            key = (system_fingerprint(item[1].system), id(item[1].contact.w))
+            same.setdefault(key, []).append(item)
         rest = []
         for shared in same.values():
             if len(shared) < 2:

@@ -40,7 +40,14 @@ from vbi.coupling.method import Work
 from vbi.coupling.system import CoupledSystem
 from vbi.coupling.unilateral import active_set_solve
 
-__all__ = ["CHUNK", "Work", "can_lockstep", "march_lockstep", "system_fingerprint"]
+__all__ = [
+    "CHUNK",
+    "Work",
+    "can_lockstep",
+    "march_lockstep",
+    "shape_fingerprint",
+    "system_fingerprint",
+]
 
 
 #: Steps whose contact data are stacked at a time (bounds the working memory).
@@ -89,6 +96,26 @@ def system_fingerprint(system: CoupledSystem) -> str:
     return h.hexdigest()
 
 
+def shape_fingerprint(system: CoupledSystem) -> str:
+    """A digest of the bridge, the time step and the shapes of the vehicle blocks: systems
+    with equal digests march in lockstep, each with its own vehicles (traffic events of the
+    same classes of truck) if their :func:`system_fingerprint` differ."""
+    h = hashlib.blake2b(digest_size=16)
+    nm = system.newmark
+    h.update(np.array([nm.dt, nm.gamma, nm.beta, nm.alpha_m, nm.alpha_f], float).tobytes())
+    solver = system.effective_solver
+    h.update(getattr(solver, "__qualname__", type(solver).__qualname__).encode())
+    for m in (system.Mb, system.Cb, system.Kb):
+        m = m.tocsc()
+        m.sort_indices()
+        for part in (m.indptr, m.indices, m.data):
+            h.update(np.ascontiguousarray(part).tobytes())
+        h.update(b"|")
+    h.update(str((system.nv, system.n_wheels, system.contact.width)).encode())
+    h.update(np.ascontiguousarray(system.kind).tobytes())
+    return h.hexdigest()
+
+
 def can_lockstep(system: CoupledSystem) -> bool:
     """Whether ``system`` suits lockstep marching (a dense bridge solver, at least one wheel)."""
     return system.nb <= solvers.DENSE_LIMIT and system.n_wheels > 0
@@ -96,10 +123,13 @@ def can_lockstep(system: CoupledSystem) -> bool:
 
 class _Shared:
     """The constant operators of the Lagrange step (:func:`lagrange_operators`), laid out for
-    products over many runs at once."""
+    products over many runs at once: the bridge's shared, the vehicles' shared too when every
+    run has the same vehicles, else one block per run (a leading run axis)."""
 
-    def __init__(self, system: CoupledSystem):
+    def __init__(self, systems: Sequence[CoupledSystem]):
+        system = systems[0]
         nm = system.newmark
+        nb, n = system.nb, system.n
         eff = effective_matrices(system)
         self.work = Work()
         solver = DenseBridgeSolver(eff.Khat_b)
@@ -107,31 +137,75 @@ class _Shared:
         self.work.factorizations += solver.factorizations
         self.work.solves += solver.solves
         self.inverse = ops.solver.inverse
-        self.RT = np.ascontiguousarray(ops.R.T)
-        self.const = ops.const
-        self.ZgT = np.ascontiguousarray(ops.Zg.T)  # (n_w, nv)
-        self.s_const = ops.s_const
-        self.rho = ops.rho
+        self.RbT = np.ascontiguousarray(ops.R[:nb].T)  # (3n, nb); zero vehicle rows
+        vcols = np.concatenate([np.arange(j * n + nb, (j + 1) * n) for j in range(3)])
         self.HG = ops.HG
         self.coef = np.array([nm.a1, nm.a0])[:, None]
         self.any_force = bool(ops.force.any())
         self.keep = ops.keep[:, 0]
         self.eye_force = ops.eye_force
-        self.load_force = ops.load_force
         self.blend = ops.blend
-        self.priorT = np.ascontiguousarray(ops.prior.T)  # (n_w, nv + n_w)
+        # the vehicles: once per distinct set (a study: one; traffic events: one per event)
+        first = system_fingerprint(system)
+        self.per_run = any(system_fingerprint(s) != first for s in systems[1:])
+        own = _VehicleOps(ops.R[nb:, vcols], ops.const[nb:], ops)
+        if not self.per_run:
+            vehicles = [own]
+        else:
+            vehicles = [own] + [_VehicleOps.of(s, self.work) for s in systems[1:]]
+        stack = (lambda a: a[0][None]) if not self.per_run else np.stack
+        self.RvT = stack([v.RvT for v in vehicles])  # (B | 1, 3nv, nv + n_w)
+        self.const_v = stack([v.const_v for v in vehicles])  # (B | 1, nv + n_w)
+        self.ZgT = stack([v.ZgT for v in vehicles])  # (B | 1, n_w, nv)
+        self.priorT = stack([v.priorT for v in vehicles])  # (B | 1, n_w, nv + n_w)
+        self.s_const = stack([v.s_const for v in vehicles])  # (B | 1, n_w, n_w)
+        self.rho = stack([v.rho for v in vehicles])  # (B | 1, n_w)
+        self.load_force = stack([v.load_force for v in vehicles])  # (B | 1, n_w)
         self.factorizations = self.work.factorizations
+
+    def rho_of(self, b: int) -> np.ndarray:
+        """ρ (n_w,) of run ``b``."""
+        return self.rho[b if self.per_run else 0]
+
+
+class _VehicleOps:
+    """The vehicles' part of :func:`lagrange_operators` for one run: the vehicle rows
+    ``R_v`` (nv + n_w, 3nv) on the vehicle columns and their constant part."""
+
+    def __init__(self, Rv: np.ndarray, const_v: np.ndarray, ops):
+        self.RvT = np.ascontiguousarray(Rv.T)
+        self.const_v = np.asarray(const_v)
+        self.ZgT = np.ascontiguousarray(ops.Zg.T)
+        self.priorT = np.ascontiguousarray(ops.prior.T)
+        self.s_const = ops.s_const
+        self.rho = ops.rho
+        self.load_force = ops.load_force
+
+    @classmethod
+    def of(cls, system: CoupledSystem, work: Work) -> _VehicleOps:
+        """Those of ``system``; without a held bridge inverse, :func:`lagrange_operators`
+        builds the vehicle columns only (the bridge's are the group's)."""
+        ops = lagrange_operators(system, _NoInverse(), work=work)
+        nb = system.nb
+        return cls(ops.R[nb:], ops.const[nb:], ops)
+
+
+class _NoInverse:
+    """A bridge solver that holds no inverse (see :meth:`_VehicleOps.of`)."""
+
+    predicts_by_inverse = False
+    factorizations = 0
 
 
 def _check_shared(systems: Sequence[CoupledSystem]) -> None:
     if not systems:
         raise ValueError("march_lockstep needs at least one system")
-    first = system_fingerprint(systems[0])
+    first = shape_fingerprint(systems[0])
     for i, s in enumerate(systems[1:], start=1):
-        if system_fingerprint(s) != first:
+        if shape_fingerprint(s) != first:
             raise ValueError(
-                f"system {i} differs from system 0 in its constant blocks "
-                "(bridge, vehicles, tyres or time step); it cannot march in lockstep"
+                f"system {i} differs from system 0 in its bridge, time step or the shapes of "
+                "its vehicles (DOFs, wheels, contact kinds); it cannot march in lockstep"
             )
     if not can_lockstep(systems[0]):
         raise ValueError(
@@ -173,7 +247,7 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
         a = sh.inverse.take((flat * nb)[..., :, None] + flat[..., None, :])
         a = a.reshape(m, B, n_w, width, n_w, width)
         S = np.einsum("mbij,mbijlk,mblk->mbil", bw, a, w, optimize=_PATH)
-    S += sh.s_const
+    S += sh.s_const  # (B | 1, n_w, n_w)
     if sh.any_force:
         S = S * sh.keep[:, None] + sh.eye_force
     run = np.arange(B)[None, :, None, None]
@@ -183,7 +257,7 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
         dofs + run * nb,  # into the nodal loads (B, nb), flattened
         w,
         bw,
-        rho[None, None, :, None] * w,
+        rho[None, :, :, None] * w,  # (ρ (B | 1, n_w) per run)
         e,
         np.linalg.inv(S),
     )
@@ -255,7 +329,8 @@ def march_lockstep(
     for b, s in enumerate(systems):
         q0, qd0, qdd0, lam0 = initial_state(s, bool(uni[b]))
         cur[b, 0], cur[b, 1], cur[b, 2], lam[b] = q0, qd0, qdd0, lam0
-    if B > 1 and shares_geometry(systems):
+    same = all(system_fingerprint(s) == system_fingerprint(s0) for s in systems[1:])
+    if B > 1 and same and shares_geometry(systems):
         path = _RoadsPath(systems, uni)
         chunk = max(16, min(chunk, _CHUNK_ENTRIES // (B * 3 * n)))
     else:
@@ -302,7 +377,7 @@ class _GeneralPath:
 
     def __init__(self, systems, uni):
         self.systems = systems
-        self.sh = sh = _Shared(systems[0])
+        self.sh = sh = _Shared(systems)
         s0 = systems[0]
         self.work, self.factorizations = sh.work, sh.factorizations
         self.step = _stepper(
@@ -310,8 +385,11 @@ class _GeneralPath:
         )
         # per run, once: road term e (n_t, n_w) and the rows b = N + ρ ẋ N' (n_t, n_w, width)
         self.roads = [
-            (s.road_term(), s.contact.w + (sh.rho * s.contact.velocity)[:, :, None] * s.contact.dw)
-            for s in systems
+            (
+                s.road_term(),
+                s.contact.w + (sh.rho_of(b) * s.contact.velocity)[:, :, None] * s.contact.dw,
+            )
+            for b, s in enumerate(systems)
         ]
 
     def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
@@ -376,18 +454,27 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
     ``uni`` (B,) marks the runs with unilateral contact, ``free`` the wheels that may leave
     the road; a run with a wheel in tension or airborne is re-solved alone.
     """
-    RT, const, ZgT, inverse = sh.RT, sh.const, sh.ZgT, sh.inverse
+    RbT, inverse = sh.RbT, sh.inverse
+    per_run = sh.per_run
+    RvT, const_v, ZgT, priorT = sh.RvT, sh.const_v, sh.ZgT, sh.priorT
+    if not per_run:  # one vehicle set: plain products
+        RvT, const_v, ZgT, priorT = RvT[0], const_v[0], ZgT[0], priorT[0]
     HG = sh.HG
     a1, a0 = float(sh.coef[0, 0]), float(sh.coef[1, 0])
     any_force, keep, load_force = sh.any_force, sh.keep, sh.load_force
     flat = (B, 3 * n)
+    nv = n - nb
     loads = (B, nb)
     size = B * nb
     any_uni = bool(uni.any())
     active = np.ones((B, n_w), dtype=bool)
     airborne = np.zeros(B, dtype=bool)
+    x = np.empty((B, n + n_w))  # q̄ and the vehicle rows
 
-    blend, priorT = sh.blend, sh.priorT
+    def by_run(a, M):  # a (B, k) times each run's own M (B, k, l), or the shared M (k, l)
+        return a @ M if not per_run else np.matmul(a[:, None, :], M)[:, 0, :]
+
+    blend = sh.blend
     last = np.zeros((B, nb))  # K̂⁻¹ Σ Nᵀλ of the previous step (generalised-α)
 
     def step(cur, lam, ix, ih, iload, w, bw, rw, e, s_inv, advance=True) -> None:
@@ -395,11 +482,12 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
             f = np.bincount(iload.ravel(), (lam[:, :, None] * w).ravel(), size).reshape(loads)
             last[:] = f @ inverse
             return
-        x = cur.reshape(flat) @ RT  # (B, n + n_w): q̄ and the vehicle rows
-        x += const
+        np.matmul(cur.reshape(flat), RbT, out=x[:, :nb])
+        x[:, nb:] = by_run(np.ascontiguousarray(cur[:, :, nb:]).reshape(B, 3 * nv), RvT)
+        x[:, nb:] += const_v
         if blend:  # the previous step's contact forces, at their positions, times r
             x[:, :nb] -= blend * last
-            x[:, nb:] += lam @ priorT
+            x[:, nb:] += by_run(lam, priorT)
         hg = HG @ cur  # (B, 2, n): known parts of q̇₁, q̈₁
         rhs = np.einsum("bwk,bwk->bw", bw, x.take(ix))
         rhs += np.einsum("bwk,bwk->bw", rw, hg.take(ih))
@@ -418,7 +506,7 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
         q1 = cur[:, 0]
         np.matmul(f, inverse, out=last)  # K̂⁻¹ symmetric
         np.subtract(x[:, :nb], last, out=q1[:, :nb])
-        np.add(x[:, nb:n], lam @ ZgT, out=q1[:, nb:])
+        np.add(x[:, nb:n], by_run(lam, ZgT), out=q1[:, nb:])
         np.multiply(q1, a1, out=cur[:, 1])  # q̇₁ = a1 q₁ + h
         cur[:, 1] += hg[:, 0]
         np.multiply(q1, a0, out=cur[:, 2])  # q̈₁ = a0 q₁ + g
