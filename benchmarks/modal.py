@@ -107,6 +107,7 @@ def study(runs: int, jobs: int) -> dict:
         "run_steps": steps,
         "wall_s": wall,
         "run_steps_per_s": steps / wall,
+        "load_average": os.getloadavg()[0],
     }
 
 
@@ -130,7 +131,8 @@ def main(argv=None) -> int:
     print(
         f"\nstudy: {s['runs']} crossings ({s['failed']} failed) on {s['jobs']} workers, "
         f"{s['run_steps']} run-steps in {s['wall_s']:.1f} s: {s['run_steps_per_s']:,.0f} "
-        "run-steps/s"
+        f"run-steps/s (targets for 10,000 on 2 cores: < 60 s, >= 450,000 run-steps/s); "
+        f"load average {s['load_average']:.2f}"
     )
     return 0
 

@@ -120,7 +120,7 @@ def _open_store(study: Study, out: Path, resume: bool, keep: str | None, overwri
 #: Runs whose cases are expanded and grouped at a time: the parent holds the cases of at
 #: most this many runs (a study of a million runs is never expanded at once), and the
 #: workers start while the parent expands the next runs.
-CASE_CHUNK = 4096
+CASE_CHUNK = 1024
 
 
 def _chunks(study, store: StudyStore, pending: list[int], size: int, road_size: int):
