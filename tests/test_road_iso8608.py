@@ -218,3 +218,20 @@ def test_slope_is_the_derivative_of_the_elevation():
 
 def _seed_of(road):
     return np.random.SeedSequence(road.seed_entropy, spawn_key=(0,))
+
+
+def test_spline_evaluation_equals_scipy_to_the_bit():
+    """SplineProfile evaluates its spline itself (sharing intervals and powers of s between
+    runs at the same wheel positions): bit for bit scipy's PPoly, at knots and ends too."""
+    from vbi.road.profiles import SplineProfile
+
+    rng = np.random.default_rng(3)
+    x = np.arange(-300, 2400) * 0.05
+    profiles = [SplineProfile(x, rng.normal(size=x.size) * 1e-3) for _ in range(2)]
+    q = np.concatenate(
+        [rng.uniform(x[0], x[-1], 5000), x, np.nextafter(x[:-1], np.inf), x[1:] - 1e-15]
+    )
+    q = q[(q >= x[0]) & (q <= x[-1])]
+    for p in profiles:  # the second profile reuses the first one's intervals
+        np.testing.assert_array_equal(p.elevation(q), p._r(q))
+        np.testing.assert_array_equal(p.slope(q), p._dr(q))

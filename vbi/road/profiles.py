@@ -220,13 +220,59 @@ class SplineProfile:
         self._F: PPoly = spline.antiderivative()
 
     def elevation(self, x: np.ndarray) -> np.ndarray:
-        return self._r(x)
+        return _evaluate(self._r, x)
 
     def slope(self, x: np.ndarray) -> np.ndarray:
-        return self._dr(x)
+        return _evaluate(self._dr, x)
 
     def integral(self, x: np.ndarray) -> np.ndarray:
         return self._F(x)
+
+
+#: Interval indices and powers of the local coordinate for the last query points seen on
+#: a knot grid: a study's runs at one speed evaluate their own splines on one grid at the
+#: same wheel positions.
+_LOCAL: dict = {}
+
+
+def _local(breaks: np.ndarray, x: np.ndarray, degree: int):
+    """(i, [s, s², …, s^degree]): the interval of each x (xᵢ <= x < xᵢ₊₁, the last one
+    closed) and the powers of s = x − xᵢ, as :class:`scipy.interpolate.PPoly` forms them."""
+    import hashlib
+
+    h = hashlib.blake2b(digest_size=16)
+    for a in (breaks, x):
+        h.update(str(a.shape).encode())
+        h.update(a.tobytes())
+    key = h.digest()
+    hit = _LOCAL.get(key)
+    if hit is not None and len(hit[1]) >= degree:
+        return hit
+    i = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(breaks) - 2)
+    s = x - breaks[i]
+    powers = [s]
+    for _ in range(degree - 1):
+        powers.append(powers[-1] * s)
+    if len(_LOCAL) >= 8:
+        del _LOCAL[next(iter(_LOCAL))]
+    _LOCAL[key] = (i, powers)
+    return i, powers
+
+
+def _evaluate(pp, x) -> np.ndarray:
+    """``pp(x)`` of a piecewise polynomial, to the bit: Σ_k c[K−k, i] s^k summed from k = 0
+    up, as scipy's evaluation does, with the intervals and powers of s shared by calls at the
+    same points (see :data:`_LOCAL`)."""
+    x = np.asarray(x, float)
+    if x.ndim != 1 or x.size < 64:  # not worth the bookkeeping
+        return pp(x)
+    c = pp.c
+    K = c.shape[0] - 1
+    i, powers = _local(np.ascontiguousarray(pp.x), np.ascontiguousarray(x), K)
+    out = 0.0 + c[K][i]
+    for k in range(1, K + 1):
+        out = out + c[K - k][i] * powers[k - 1]
+    return out
 
 
 @dataclass(frozen=True)
