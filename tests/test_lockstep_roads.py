@@ -37,11 +37,13 @@ def group(model, bridge=DAMPED, road=ISO_C, seeds=(1, 2, 3, 4), speed=22.0, star
 
 
 def assert_close(a, e, rel=1e-12):
-    """Nested summaries equal to ``rel`` (numbers) or exactly (the rest)."""
+    """Nested summaries equal to ``rel`` (numbers; accelerations and shears, whose terms
+    cancel, to 1e-10) or exactly (the rest)."""
     if isinstance(e, dict):
         assert a.keys() == e.keys()
         for k in e:
-            assert_close(a[k], e[k], rel)
+            loose = isinstance(k, str) and k.startswith(("acceleration", "shear"))
+            assert_close(a[k], e[k], max(rel, 1e-10) if loose else rel)
     elif isinstance(e, float):
         assert a == pytest.approx(e, rel=rel, nan_ok=True)
     else:
@@ -138,7 +140,11 @@ def test_group_reducer_equals_solo_reductions(histories):
                     if np.isnan(e).all():  # (strain without a fibre)
                         assert np.isnan(a).all()
                         continue
-                    np.testing.assert_allclose(a, e, rtol=0, atol=1e-12 * np.nanmax(np.abs(e)))
+                    # (products summed in another order: accelerations and shears, whose
+                    # terms cancel, agree to 1e-10 of their peak, the rest to 1e-12)
+                    tol = 1e-10 if key.startswith(("acceleration", "shear")) else 1e-12
+                    scale = np.nanmax(np.abs(e))
+                    np.testing.assert_allclose(a, e, rtol=0, atol=tol * scale, err_msg=key)
         np.testing.assert_array_equal(light.contact_force, r.contact_force)
         a, s = light.summary(), r.summary()
         assert a["wheels"] == s["wheels"] and a["seeds"] == s["seeds"]

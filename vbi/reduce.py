@@ -344,6 +344,7 @@ class Reducer:
             self.tables.append(tables[key][0])
             self.env_tables.append(tables[key][1])
         self._static_memo: dict[tuple, tuple] = {}
+        self._gathers: dict[tuple, tuple] = {}
         n_env = self.env_ops.n_rows
         self.env_max = [np.full(n_env, -np.inf) for _ in self.preps]
         self.env_min = [np.full(n_env, np.inf) for _ in self.preps]
@@ -422,16 +423,20 @@ class Reducer:
         k, nb, r = len(states), self.nb, len(runs)
         idx = np.asarray(runs)
         every = len(runs) == states.shape[1]
-        flat = (states if every else states[:, idx])[:, :, :, :nb].reshape(k * r, 3 * nb)
+        mine = states if every else states[:, idx]
         up = -(forces if every else forces[:, idx])  # (k, r, n_w) upward forces on the deck
         ops, table = self.ops[runs[0]], self.tables[runs[0]]
         if ops.n_rows:
-            values = np.asarray(ops.stack @ flat.T).T.reshape(k, r, ops.n_rows)
+            # only the state entries the sensor rows read (a few DOFs near each sensor),
+            # gathered from the whole state rows, times the rows' dense block
+            cols, block = self._gather(ops, states.shape[-1])
+            values = (mine.reshape(k * r, -1)[:, cols] @ block).reshape(k, r, ops.n_rows)
             if not table.empty:
                 values += table.apply_many(lo, k, up)
             for i, b in enumerate(runs):
                 self.dyn[b][lo : lo + k] = values[:, i]
         if self.envelopes and self.env_ops.n_rows:
+            flat = mine[:, :, :, :nb].reshape(k * r, 3 * nb)
             env = np.asarray(self.env_ops.stack @ flat.T).T.reshape(k, r, self.env_ops.n_rows)
             env_table = self.env_tables[runs[0]]
             if not env_table.empty:
@@ -440,6 +445,17 @@ class Reducer:
             for i, b in enumerate(runs):
                 np.maximum(self.env_max[b], top[i], out=self.env_max[b])
                 np.minimum(self.env_min[b], bottom[i], out=self.env_min[b])
+
+    def _gather(self, ops: SensorOperators, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(the indices into a state row [q, q̇, q̈] (3n) of the entries ``ops`` reads, the
+        dense (entries, rows) block of its stacked rows there), once per operators."""
+        key = (id(ops), n)
+        if key not in self._gathers:
+            stack = ops.stack.tocsc()
+            used = np.flatnonzero(np.diff(stack.indptr))  # columns of [u, u̇, ü] (3 nb)
+            cols = (used // self.nb) * n + used % self.nb
+            self._gathers[key] = (cols, np.ascontiguousarray(stack[:, used].toarray().T))
+        return self._gathers[key]
 
     def _keep(self, b: int, p, lo: int, k: int, states: np.ndarray, whole: bool) -> None:
         nb, every = self.nb, p.case.output.every
