@@ -24,8 +24,11 @@ __all__ = ["CaseBuilder"]
 class CaseBuilder:
     """Builds :class:`~vbi.case.Case` objects, sharing validated bridges and vehicles."""
 
-    def __init__(self) -> None:
+    def __init__(self, record_text: bool = True) -> None:
         self._parts: dict[tuple[str, str], Any] = {}
+        #: whether each case records its text (only a run that keeps its whole results
+        #: writes it; a summary costs a JSON dump per run less without it)
+        self.record_text = record_text
 
     def _part(self, kind: str, data: Any, doc: Document, at: tuple) -> Any:
         key = (kind, json.dumps(data, sort_keys=True))
@@ -52,5 +55,5 @@ class CaseBuilder:
             doc,
             bridge_spec=self._bridge,
             vehicle_spec=self._vehicle,
-            text=json.dumps(data, indent=1),
+            text=json.dumps(data, indent=1) if self.record_text else "",
         )

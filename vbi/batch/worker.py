@@ -299,7 +299,7 @@ def _run_batch(tasks, keep, lockstep, max_bytes, max_group) -> list[Outcome]:
     from vbi.coupling.lockstep import can_lockstep
     from vbi.simulate import prepare
 
-    builder = CaseBuilder()
+    builder = CaseBuilder(record_text=keep == "histories")
     outcomes: dict[int, Outcome] = {}
     ready = []
     for task in tasks:
