@@ -408,12 +408,26 @@ class Study:
     def case_data(self, index: int, entropy: int, cache: dict | None = None) -> dict:
         """The case of run ``index`` as plain data, library bridges and vehicles inlined."""
         values = self.values(index, entropy)
-        data = _inline(self.base, json.loads(json.dumps(self.base.data)), cache)
-        for key, value in values.items():
-            data = set_key(data, parse_key_path(key), value, self.base.source)
+        paths = {key: parse_key_path(key) for key in values}
+        data = json.loads(json.dumps(self.base.data))
+        if any(_into_model(p) for p in paths.values()):  # a key inside a library model
+            data = _inline(self.base, data, cache)
+            for key, value in values.items():
+                data = set_key(data, paths[key], value, self.base.source)
+                data = _inline(self.base, data, cache)
+        else:  # the keys first, on the small case; its models inlined once
+            for key, value in values.items():
+                data = set_key(data, paths[key], value, self.base.source)
             data = _inline(self.base, data, cache)
         data["name"] = f"{self.name}-{index}"
         return data
+
+
+def _into_model(path: KeyPath) -> bool:
+    """Whether a key path reaches inside the bridge or a vehicle model (set after inlining)."""
+    if path[:1] == ("bridge",):
+        return len(path) > 1
+    return len(path) > 3 and path[0] == "vehicles" and path[2] == "model"
 
 
 def _inline(base: Document, data: dict, cache: dict | None) -> dict:
