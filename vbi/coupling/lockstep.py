@@ -253,7 +253,7 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
     run = np.arange(B)[None, :, None, None]
     return (
         dofs + run * (n + n_w),  # into x (B, n + n_w), flattened
-        dofs + run * (2 * n),  # into hg[:, 0] of (B, 2, n), flattened
+        dofs + run * n,  # into the known part h (B, n) of q̇₁, flattened
         dofs + run * nb,  # into the nodal loads (B, nb), flattened
         w,
         bw,
@@ -488,14 +488,19 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
         if blend:  # the previous step's contact forces, at their positions, times r
             x[:, :nb] -= blend * last
             x[:, nb:] += by_run(lam, priorT)
-        hg = HG @ cur  # (B, 2, n): known parts of q̇₁, q̈₁
+        # the known parts h, g of q̇₁ = a1 q₁ + h, q̈₁ = a0 q₁ + g (B, n), from the old state
+        q0, qd0, qdd0 = cur[:, 0], cur[:, 1], cur[:, 2]
+        hd = HG[0, 0] * q0 + HG[0, 1] * qd0
+        hd += HG[0, 2] * qdd0
+        hdd = HG[1, 0] * q0 + HG[1, 1] * qd0
+        hdd += HG[1, 2] * qdd0
         rhs = np.einsum("bwk,bwk->bw", bw, x.take(ix))
-        rhs += np.einsum("bwk,bwk->bw", rw, hg.take(ih))
+        rhs += np.einsum("bwk,bwk->bw", rw, hd.take(ih))
         rhs += x[:, n:]
         rhs += e
         if any_force:
             rhs = rhs * keep + load_force
-        lam[:] = (s_inv @ rhs[:, :, None])[:, :, 0]
+        np.einsum("bij,bj->bi", s_inv, rhs, out=lam)
         if any_uni:
             redo = (airborne | (lam.min(axis=1) < 0.0)) & uni
             if redo.any():
@@ -508,8 +513,8 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
         np.subtract(x[:, :nb], last, out=q1[:, :nb])
         np.add(x[:, nb:n], by_run(lam, ZgT), out=q1[:, nb:])
         np.multiply(q1, a1, out=cur[:, 1])  # q̇₁ = a1 q₁ + h
-        cur[:, 1] += hg[:, 0]
+        cur[:, 1] += hd
         np.multiply(q1, a0, out=cur[:, 2])  # q̈₁ = a0 q₁ + g
-        cur[:, 2] += hg[:, 1]
+        cur[:, 2] += hdd
 
     return step

@@ -233,6 +233,8 @@ class SplineProfile:
 #: a knot grid: a study's runs at one speed evaluate their own splines on one grid at the
 #: same wheel positions.
 _LOCAL: dict = {}
+#: Most query points whose intervals and powers are kept (8 sets: at most ~100 MB).
+_LOCAL_POINTS = 400_000
 
 
 def _local(breaks: np.ndarray, x: np.ndarray, degree: int):
@@ -264,7 +266,7 @@ def _evaluate(pp, x) -> np.ndarray:
     up, as scipy's evaluation does, with the intervals and powers of s shared by calls at the
     same points (see :data:`_LOCAL`)."""
     x = np.asarray(x, float)
-    if x.ndim != 1 or x.size < 64:  # not worth the bookkeeping
+    if x.ndim != 1 or not 64 <= x.size <= _LOCAL_POINTS:  # bookkeeping not worth it / bounded
         return pp(x)
     c = pp.c
     K = c.shape[0] - 1
