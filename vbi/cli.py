@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
 from collections.abc import Sequence
-
-import numpy as np
 
 from vbi import __version__
 from vbi.errors import InputError, RunError, UsageError, one_line
@@ -38,22 +37,62 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand registered."""
+#: NumPy's tool submodules that no command uses. SciPy's bundled array-API layer reads every
+#: public name of ``numpy`` when scipy.sparse or scipy.linalg is first imported, which
+#: imports these (numpy.f2py alone is ~0.06 s of a 0.5 s ``vbi run``).
+DEFERRED_NUMPY_MODULES: tuple[str, ...] = ("numpy.f2py", "numpy.testing")
+
+
+def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
+    """Make the NumPy submodules ``names`` load on first use instead of on first mention.
+
+    Each not yet imported is entered in ``sys.modules`` and on ``numpy`` as a lazy module
+    (:class:`importlib.util.LazyLoader`): reading any of its attributes executes it, so code
+    that uses it sees the real module; merely listing ``numpy``'s attributes costs nothing.
+    """
+    import numpy as np
+
+    for name in names:
+        parent, _, child = name.rpartition(".")
+        if name in sys.modules or child in vars(np):
+            continue
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            continue
+        spec.loader = importlib.util.LazyLoader(spec.loader)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        setattr(sys.modules[parent], child, module)
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered, or only ``command``'s.
+
+    A subcommand's module imports what its options need to describe themselves (the coupling
+    methods, the figures); ``main`` registers only the command it runs, so that ``vbi run``
+    does not pay for the others' imports.
+    """
     parser = argparse.ArgumentParser(
         prog="vbi",
         description="Vehicle-bridge interaction: bridge crossings, DAF, contact forces.",
     )
     parser.add_argument("--version", action="version", version=f"vbi {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    for name in COMMANDS if command is None else (command,):
         importlib.import_module(f"vbi.commands.{name}").register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
+    defer_numpy_tools()
+    import numpy as np
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the command is the first word (vbi's own options, -h and --version, stop the parse)
+    command = argv[0] if argv and argv[0] in COMMANDS else None
+    parser = build_parser(command)
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)

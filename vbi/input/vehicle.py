@@ -276,10 +276,6 @@ class TowedSpec(Spec):
     vehicle: TowedVehicle
 
 
-RigidSpec.model_rebuild()
-QuarterCarSpec.model_rebuild()
-ArticulatedSpec.model_rebuild()
-
 VehicleSpec = Annotated[
     ArticulatedSpec
     | RigidSpec
