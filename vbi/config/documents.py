@@ -15,6 +15,7 @@ from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq, TaggedScalar
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent
+from ruamel.yaml.parser import RoundTripParser
 from ruamel.yaml.reader import ReaderError
 
 from vbi.errors import InputError, Problem
@@ -190,24 +191,39 @@ def _line(event) -> int | None:
     return event.start_mark.line + 1 if event.start_mark is not None else None
 
 
-def _check_structure(yaml: YAML, text: str, source: str) -> None:
-    """Refuse, from the event stream (no document built), nesting deeper than ``yaml_depth``
-    and more aliases than ``yaml_aliases`` (see :mod:`vbi.limits`)."""
-    max_depth, max_aliases = limit("yaml_depth"), limit("yaml_aliases")
-    depth = aliases = 0
-    for event in yaml.parse(text):
+class _OverLimit(Exception):
+    """A YAML document past ``yaml_depth`` or ``yaml_aliases``: (message, line)."""
+
+
+class _LimitedParser(RoundTripParser):
+    """ruamel's round-trip parser, refusing nesting deeper than ``yaml_depth`` and more
+    aliases than ``yaml_aliases`` (see :mod:`vbi.limits`) as its events reach the composer.
+
+    The composer takes every event through :meth:`get_event`, so the document is refused at
+    the event that passes a limit, before anything deeper is composed (aliases are expanded
+    only later, by :func:`_plain`): one parse, instead of a checking pass and a loading pass.
+    """
+
+    def __init__(self, loader: Any) -> None:
+        super().__init__(loader)
+        self._max_depth, self._max_aliases = limit("yaml_depth"), limit("yaml_aliases")
+        self._depth = self._aliases = 0
+
+    def get_event(self) -> Any:
+        event = super().get_event()
         if isinstance(event, CollectionStartEvent):
-            depth += 1
-            if depth > max_depth:
-                too = over_limit("yaml_depth", depth)
-                raise InputError(Problem(source, (), f"YAML nesting of {too}", _line(event)))
+            self._depth += 1
+            if self._depth > self._max_depth:
+                too = over_limit("yaml_depth", self._depth)
+                raise _OverLimit(f"YAML nesting of {too}", _line(event))
         elif isinstance(event, CollectionEndEvent):
-            depth -= 1
+            self._depth -= 1
         elif isinstance(event, AliasEvent):
-            aliases += 1
-            if aliases > max_aliases:
-                too = over_limit("yaml_aliases", aliases)
-                raise InputError(Problem(source, (), f"YAML aliases: {too}", _line(event)))
+            self._aliases += 1
+            if self._aliases > self._max_aliases:
+                too = over_limit("yaml_aliases", self._aliases)
+                raise _OverLimit(f"YAML aliases: {too}", _line(event))
+        return event
 
 
 def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> Document:
@@ -218,10 +234,13 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
     "billion laughs" document is refused before it is expanded.
     """
     yaml = YAML(typ="rt")
+    yaml.Parser = _LimitedParser
     yaml.allow_duplicate_keys = False
     try:
-        _check_structure(yaml, text, source)
         node = yaml.load(text)
+    except _OverLimit as exc:
+        message, line = exc.args
+        raise InputError(Problem(source, (), message, line)) from None
     except MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
