@@ -1,0 +1,153 @@
+"""Start-up (issue 15): what a ``vbi`` process imports, not how long it takes.
+
+``benchmarks/startup.py`` measures the time; these tests hold the gains that do not depend on
+the machine. Each runs the command line in a fresh interpreter and reads ``sys.modules``:
+``vbi run`` registers only its own subcommand, imports none of the figure, study, export and
+analysis stacks (and no HDF5 library without an output file), leaves NumPy's f2py and testing
+tools unexecuted (SciPy's array-API layer lists every name of ``numpy``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+CASE = """\
+name: startup-test
+bridge: ss-15m
+vehicles:
+  - model: 2-axle-rigid
+    speed: 20.0
+    start: -5.0
+road: {profile: smooth}
+solver: {dt: 0.005}
+"""
+
+#: Never imported by ``vbi run`` (with or without an output file).
+NEVER = (
+    "matplotlib",
+    "dask",
+    "distributed",
+    "meshio",
+    "tqdm",
+    "numpy.f2py.crackfortran",
+    "numpy.f2py.f2py2e",
+    "numpy.testing._private.utils",
+    "unittest",
+    "scipy.signal",
+    "scipy.stats",
+    "scipy.optimize",
+    "scipy.interpolate",
+    "scipy.integrate",
+    "scipy.fft",
+    "scipy.special",
+    "scipy.sparse.linalg",
+    "vbi.batch",
+    "vbi.traffic",
+    "vbi.plots",
+    "vbi.io.export",
+    "vbi.bridge.modal",
+    "vbi.bridge.grillage",
+    "vbi.bridge.plate",
+    "vbi.commands.modes",
+    "vbi.commands.compare",
+    "vbi.commands.batch",
+    "vbi.commands.traffic",
+    "vbi.commands.plot",
+    "vbi.commands.profile",
+)
+
+#: Imported by ``vbi run`` only when it writes a results file.
+WITH_OUTPUT = ("h5py", "vbi.io.hdf5")
+
+
+def _run_cli(args: list[str], cwd: Path, env: dict | None = None, after: str = "") -> dict:
+    """Run ``vbi.cli.main(args)`` in a fresh interpreter; its exit status, the modules it
+    loaded (lazily deferred ones that were never executed excluded) and what ``after`` (code
+    run next, in the same process) printed."""
+    code = textwrap.dedent(
+        f"""
+        import contextlib, importlib.util, io, json, sys
+        from vbi.cli import main
+        with contextlib.redirect_stdout(io.StringIO()) as out:
+            status = main({args!r})
+        loaded = sorted(
+            name for name, m in sys.modules.items()
+            if not isinstance(m, importlib.util._LazyModule)
+        )
+        after = io.StringIO()
+        with contextlib.redirect_stdout(after):
+            exec({after!r})
+        print(json.dumps({{"status": status, "modules": loaded, "stdout": out.getvalue(),
+                          "after": after.getvalue()}}))
+        """
+    )
+    base = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    env = {**base, **(env or {}), "PYTHONPATH": str(ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def case_dir(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("startup")
+    (folder / "case.yaml").write_text(CASE)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def quiet_run(case_dir) -> dict:
+    """``vbi run case.yaml --no-output --json`` with numpy's tools used afterwards."""
+    after = (
+        "import numpy, numpy.testing\n"
+        "numpy.testing.assert_allclose(numpy.ones(2), [1.0, 1.0])\n"
+        "print(type(numpy.testing).__name__, numpy.testing.assert_allclose.__module__)"
+    )
+    return _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
+
+
+def test_run_imports_no_heavy_module(quiet_run):
+    assert quiet_run["status"] == 0
+    summary = json.loads(quiet_run["stdout"])
+    assert summary["case"] == "startup-test" and summary["output_file"] is None
+    loaded = set(quiet_run["modules"])
+    heavy = [m for m in (*NEVER, *WITH_OUTPUT) if m in loaded]
+    assert not heavy, f"vbi run --no-output imported {heavy}"
+
+
+def test_run_registers_only_its_own_subcommand(quiet_run):
+    commands = {m for m in quiet_run["modules"] if m.startswith("vbi.commands.")}
+    assert commands == {"vbi.commands.run", "vbi.commands._common"}
+
+
+def test_deferred_numpy_tools_work_when_used(quiet_run):
+    """numpy.testing, deferred at start-up, is the real module once code uses it."""
+    assert quiet_run["after"].split() == ["module", "numpy.testing._private.utils"]
+
+
+def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):
+    result = _run_cli(["run", "case.yaml", "--json", "-o", "out.h5"], case_dir)
+    assert result["status"] == 0 and (case_dir / "out.h5").is_file()
+    loaded = set(result["modules"])
+    assert set(WITH_OUTPUT) <= loaded
+    heavy = [m for m in NEVER if m in loaded]
+    assert not heavy, f"vbi run -o imported {heavy}"
+
+
+def test_help_still_lists_every_command(case_dir):
+    from vbi.cli import COMMANDS, build_parser
+
+    text = build_parser().format_help()
+    assert all(name in text for name in COMMANDS)
+    only = build_parser("run")
+    assert "run" in only.format_help() and "compare" not in only.format_help()
