@@ -4,7 +4,8 @@
 the machine. Each runs the command line in a fresh interpreter and reads ``sys.modules``:
 ``vbi run`` registers only its own subcommand, imports none of the figure, study, export and
 analysis stacks (and no HDF5 library without an output file), leaves NumPy's f2py and testing
-tools unexecuted (SciPy's array-API layer lists every name of ``numpy``).
+tools unexecuted (SciPy's array-API layer lists every name of ``numpy``), and runs with one
+BLAS thread unless the environment asks for more.
 """
 
 from __future__ import annotations
@@ -111,7 +112,9 @@ def quiet_run(case_dir) -> dict:
     after = (
         "import numpy, numpy.testing\n"
         "numpy.testing.assert_allclose(numpy.ones(2), [1.0, 1.0])\n"
-        "print(type(numpy.testing).__name__, numpy.testing.assert_allclose.__module__)"
+        "print(type(numpy.testing).__name__, numpy.testing.assert_allclose.__module__)\n"
+        "from threadpoolctl import threadpool_info\n"
+        "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))"
     )
     return _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
 
@@ -132,7 +135,20 @@ def test_run_registers_only_its_own_subcommand(quiet_run):
 
 def test_deferred_numpy_tools_work_when_used(quiet_run):
     """numpy.testing, deferred at start-up, is the real module once code uses it."""
-    assert quiet_run["after"].split() == ["module", "numpy.testing._private.utils"]
+    assert quiet_run["after"].splitlines()[0].split() == ["module", "numpy.testing._private.utils"]
+
+
+def test_run_uses_one_blas_thread(quiet_run):
+    """Every BLAS library of a ``vbi`` process runs one thread when the environment does
+    not set a count (vbi.cli.single_threaded_blas)."""
+    assert quiet_run["after"].splitlines()[1] == "1"
+
+
+def test_blas_threads_set_by_the_user_are_kept(case_dir):
+    after = "import os\nprint(os.environ['OPENBLAS_NUM_THREADS'], os.environ['MKL_NUM_THREADS'])"
+    result = _run_cli(["list", "bridges"], case_dir, env={"OPENBLAS_NUM_THREADS": "2"}, after=after)
+    assert result["status"] == 0
+    assert result["after"].split() == ["2", "1"]
 
 
 def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
 from collections.abc import Sequence
 
@@ -35,6 +36,25 @@ COMMANDS: tuple[str, ...] = (
     "list",
     "schema",
 )
+
+
+#: The BLAS thread count of a ``vbi`` process, unless the environment sets its own.
+BLAS_THREADS: dict[str, str] = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def single_threaded_blas() -> None:
+    """One BLAS thread for this process (and the workers it starts), unless the user set it.
+
+    vbi's dense algebra is small (element matrices, a few hundred DOFs; the march already runs
+    under ``threadpool_limits(1)``), where BLAS threads only add their wake-up: on a busy
+    2-core machine they made a ``vbi run`` of 1,936 steps 0.4 s slower. The variables are read
+    when the BLAS library loads, so this acts only before numpy is first imported (the
+    ``vbi`` command itself, not a Python session that imports vbi.cli).
+    """
+    if "numpy" in sys.modules:
+        return
+    for name, value in BLAS_THREADS.items():
+        os.environ.setdefault(name, value)
 
 
 #: NumPy's tool submodules that no command uses. SciPy's bundled array-API layer reads every
@@ -86,6 +106,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
+    single_threaded_blas()
     defer_numpy_tools()
     import numpy as np
 
