@@ -28,7 +28,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag, model_validator
 
@@ -45,7 +45,6 @@ from vbi.config import (
 )
 from vbi.errors import InputError, Problem, UsageError
 from vbi.input import (
-    BridgeSpec,
     RoadSpec,
     VehicleSpec,
     bridge_spec_from,
@@ -53,6 +52,9 @@ from vbi.input import (
     vehicle_spec_from,
 )
 from vbi.spec import Between, Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
+
+if TYPE_CHECKING:
+    from vbi.input import BridgeSpec
 
 #: Largest gravitational acceleration a case may give (m/s²): far beyond any planet (limiting
 #: models use large values: a light vehicle under a large g is a moving force) and far from

@@ -16,7 +16,7 @@ key paths:
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,8 +24,11 @@ from vbi import case as _case
 from vbi.case import Case, bridge_document, read_case_document, vehicle_document
 from vbi.config import Document, KeyPath, load_document
 from vbi.errors import InputError, Problem
-from vbi.input import BridgeSpec, VehicleSpec, bridge_spec_from, vehicle_spec_from
+from vbi.input import VehicleSpec, bridge_spec_from, vehicle_spec_from
 from vbi.prepare import plan, solver_problems
+
+if TYPE_CHECKING:
+    from vbi.input import BridgeSpec
 
 __all__ = [
     "bridge_problems",

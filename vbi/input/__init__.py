@@ -21,7 +21,7 @@ from vbi.input.bridge import (
     Segment,
 )
 from vbi.input.bridge_files import bridge_spec_from, load_bridge
-from vbi.input.bridge_kinds import BRIDGE_KINDS, BridgeSpec, register_bridge_kind
+from vbi.input.bridge_kinds import BRIDGE_KINDS, register_bridge_kind
 from vbi.input.road import (
     ComponentsRoad,
     RoadSpec,
@@ -100,3 +100,11 @@ __all__ = [
     "road_spec_from",
     "vehicle_spec_from",
 ]
+
+
+def __getattr__(name: str):
+    if name == "BridgeSpec":  # the union of the registered kinds: imports every kind's spec
+        from vbi.input import bridge_kinds
+
+        return bridge_kinds.BridgeSpec
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -8,9 +8,13 @@ exist in the mesh) are made above the models, by :func:`vbi.checks.check_bridge`
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from vbi.config import Document, KeyPath, load_document, validate
-from vbi.input.bridge_kinds import BRIDGE_KINDS, BRIDGE_LOADERS, BridgeSpec, bridge_kind
+from vbi.input.bridge_kinds import BRIDGE_KINDS, BRIDGE_LOADERS, bridge_kind
+
+if TYPE_CHECKING:
+    from vbi.input.bridge_kinds import BridgeSpec
 
 __all__ = ["bridge_reference", "bridge_spec_from", "load_bridge"]
 
