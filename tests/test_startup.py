@@ -70,7 +70,7 @@ NEVER = (
 )
 
 #: Imported by ``vbi run`` only when it writes a results file.
-WITH_OUTPUT = ("h5py", "vbi.io.hdf5")
+WITH_OUTPUT = ("h5py", "vbi.io.hdf5", "vbi.io.atomic", "vbi.io.lock")
 
 
 def _run_cli(args: list[str], cwd: Path, env: dict | None = None, after: str = "") -> dict:

@@ -168,26 +168,28 @@ def print_summary(summary: dict, out: Path | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import contextlib
-
     from vbi.checks import load_case
-    from vbi.io.atomic import stale_temporaries
-    from vbi.io.lock import output_lock
-    from vbi.io.outputs import check_not_input, check_replaceable
-    from vbi.limits import check_output_path, recording_inputs
+    from vbi.limits import recording_inputs
 
     with recording_inputs() as inputs:
         case = load_case(args.case, args.overrides)
         out = output_path(args, case)
-        if out is not None:  # before the march: a bad name or folder costs nothing
-            check_output_path(out, "results file")
-            flag = "-o" if args.output else "output.file"
-            check_not_input(out, [Path(args.case).resolve(), *inputs], flag)
-            check_replaceable(out, ("vbi.results",), args.overwrite, flag)
-        with output_lock(out) if out is not None else contextlib.nullcontext():
-            if out is not None:
-                for note in stale_temporaries(out):
-                    print(f"warning: {note}", file=sys.stderr)
+        if out is None:
+            return _run(args, case, out)
+        # the results file's module only when there is one (tests/test_startup.py)
+        from vbi.io.atomic import stale_temporaries
+        from vbi.io.lock import output_lock
+        from vbi.io.outputs import check_not_input, check_replaceable
+        from vbi.limits import check_output_path
+
+        # before the march: a bad name or folder costs nothing
+        check_output_path(out, "results file")
+        flag = "-o" if args.output else "output.file"
+        check_not_input(out, [Path(args.case).resolve(), *inputs], flag)
+        check_replaceable(out, ("vbi.results",), args.overwrite, flag)
+        with output_lock(out):
+            for note in stale_temporaries(out):
+                print(f"warning: {note}", file=sys.stderr)
             return _run(args, case, out)
 
 
