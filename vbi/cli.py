@@ -70,17 +70,20 @@ def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
     (:class:`importlib.util.LazyLoader`): reading any of its attributes executes it, so code
     that uses it sees the real module; merely listing ``numpy``'s attributes costs nothing.
     """
-    import numpy as np
+    import numpy  # noqa: F401  (the parent of every name)
 
     for name in names:
         parent, _, child = name.rpartition(".")
-        if name in sys.modules or child in vars(np):
+        if name in sys.modules or child in vars(sys.modules[parent]):
             continue
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.loader is None:
+        try:
+            spec = importlib.util.find_spec(name)
+            if spec is None or spec.loader is None:
+                continue
+            spec.loader = importlib.util.LazyLoader(spec.loader)  # needs exec_module
+            module = importlib.util.module_from_spec(spec)
+        except (ImportError, TypeError, ValueError):  # a frozen or unusual install: as is
             continue
-        spec.loader = importlib.util.LazyLoader(spec.loader)
-        module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
         setattr(sys.modules[parent], child, module)
