@@ -163,10 +163,29 @@ def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):
     assert not heavy, f"vbi run -o imported {heavy}"
 
 
+def test_version_registers_no_command(case_dir):
+    code = (
+        "import contextlib, io, sys\n"
+        "from vbi.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+        "    try:\n"
+        "        main(['--version'])\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        "print(out.getvalue().strip(), [m for m in sys.modules if m.startswith('vbi.commands')])"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=case_dir, env=env, capture_output=True, text=True
+    )
+    version, commands = out.stdout.strip().rsplit(" ", 1)
+    assert version.startswith("vbi ") and commands == "[]"
+
+
 def test_help_still_lists_every_command(case_dir):
     from vbi.cli import COMMANDS, build_parser
 
     text = build_parser().format_help()
     assert all(name in text for name in COMMANDS)
-    only = build_parser("run")
+    only = build_parser(["run"])
     assert "run" in only.format_help() and "compare" not in only.format_help()

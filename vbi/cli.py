@@ -89,12 +89,12 @@ def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
         setattr(sys.modules[parent], child, module)
 
 
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The argument parser with every subcommand registered, or only ``command``'s.
+def build_parser(commands: Sequence[str] = COMMANDS) -> argparse.ArgumentParser:
+    """The argument parser with the subcommands ``commands`` registered (default: all).
 
     A subcommand's module imports what its options need to describe themselves (the coupling
-    methods, the figures); ``main`` registers only the command it runs, so that ``vbi run``
-    does not pay for the others' imports.
+    methods, the figures); ``main`` registers only the command it runs (none for
+    ``--version``), so that ``vbi run`` does not pay for the others' imports.
     """
     parser = argparse.ArgumentParser(
         prog="vbi",
@@ -102,7 +102,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"vbi {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS if command is None else (command,):
+    for name in commands:
         importlib.import_module(f"vbi.commands.{name}").register(sub)
     return parser
 
@@ -115,8 +115,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     argv = sys.argv[1:] if argv is None else list(argv)
     # the command is the first word (vbi's own options, -h and --version, stop the parse)
-    command = argv[0] if argv and argv[0] in COMMANDS else None
-    parser = build_parser(command)
+    first = argv[0] if argv else None
+    parser = build_parser(
+        (first,) if first in COMMANDS else () if first == "--version" else COMMANDS
+    )
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
