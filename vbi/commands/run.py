@@ -176,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
         out = output_path(args, case)
         if out is None:
             return _run(args, case, out)
-        # the results file's module only when there is one (tests/test_startup.py)
+        # the results file's modules only when there is one (tests/test_startup.py)
         from vbi.io.atomic import stale_temporaries
         from vbi.io.lock import output_lock
         from vbi.io.outputs import check_not_input, check_replaceable
