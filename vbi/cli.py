@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
+import os
 import sys
 from collections.abc import Sequence
-
-import numpy as np
 
 from vbi import __version__
 from vbi.errors import InputError, RunError, UsageError, one_line
@@ -38,22 +38,87 @@ COMMANDS: tuple[str, ...] = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand registered."""
+#: The BLAS thread count of a ``vbi`` process, unless the environment sets its own.
+BLAS_THREADS: dict[str, str] = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def single_threaded_blas() -> None:
+    """One BLAS thread for this process (and the workers it starts), unless the user set it.
+
+    vbi's dense algebra is small (element matrices, a few hundred DOFs; the march already runs
+    under ``threadpool_limits(1)``), where BLAS threads only add their wake-up: on a busy
+    2-core machine they made a ``vbi run`` of 1,936 steps 0.4 s slower. The variables are read
+    when the BLAS library loads, so this acts only before numpy is first imported (the
+    ``vbi`` command itself, not a Python session that imports vbi.cli).
+    """
+    if "numpy" in sys.modules:
+        return
+    for name, value in BLAS_THREADS.items():
+        os.environ.setdefault(name, value)
+
+
+#: NumPy's tool submodules that no command uses. SciPy's bundled array-API layer reads every
+#: public name of ``numpy`` when scipy.sparse or scipy.linalg is first imported, which
+#: imports these (numpy.f2py alone is ~0.06 s of a 0.5 s ``vbi run``).
+DEFERRED_NUMPY_MODULES: tuple[str, ...] = ("numpy.f2py", "numpy.testing")
+
+
+def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
+    """Make the NumPy submodules ``names`` load on first use instead of on first mention.
+
+    Each not yet imported is entered in ``sys.modules`` and on ``numpy`` as a lazy module
+    (:class:`importlib.util.LazyLoader`): reading any of its attributes executes it, so code
+    that uses it sees the real module; merely listing ``numpy``'s attributes costs nothing.
+    """
+    import numpy  # noqa: F401  (the parent of every name)
+
+    for name in names:
+        parent, _, child = name.rpartition(".")
+        if name in sys.modules or child in vars(sys.modules[parent]):
+            continue
+        try:
+            spec = importlib.util.find_spec(name)
+            if spec is None or spec.loader is None:
+                continue
+            spec.loader = importlib.util.LazyLoader(spec.loader)  # needs exec_module
+            module = importlib.util.module_from_spec(spec)
+        except (ImportError, TypeError, ValueError):  # a frozen or unusual install: as is
+            continue
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+        setattr(sys.modules[parent], child, module)
+
+
+def build_parser(commands: Sequence[str] = COMMANDS) -> argparse.ArgumentParser:
+    """The argument parser with the subcommands ``commands`` registered (default: all).
+
+    A subcommand's module imports what its options need to describe themselves (the coupling
+    methods, the figures); ``main`` registers only the command it runs (none for
+    ``--version``), so that ``vbi run`` does not pay for the others' imports.
+    """
     parser = argparse.ArgumentParser(
         prog="vbi",
         description="Vehicle-bridge interaction: bridge crossings, DAF, contact forces.",
     )
     parser.add_argument("--version", action="version", version=f"vbi {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
+    for name in commands:
         importlib.import_module(f"vbi.commands.{name}").register(sub)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
-    parser = build_parser()
+    single_threaded_blas()
+    defer_numpy_tools()
+    import numpy as np
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # the command is the first word (vbi's own options, -h and --version, stop the parse)
+    first = argv[0] if argv else None
+    parser = build_parser(
+        (first,) if first in COMMANDS else () if first == "--version" else COMMANDS
+    )
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)

@@ -7,6 +7,8 @@ A traffic file is YAML (see ``docs/traffic.md``)::
     lanes:
       - {name: north, direction: 1, flow: 41.7}       # trucks per hour (Poisson arrivals)
       - {name: south, direction: -1, headway: {distribution: lognormal, mean: 86, std: 80}}
+      # - {name: west, flow: [24 trucks/h values, hour 0 first]}, or
+      # - {name: west, flow: {profile: weekday-trucks, daily: 1000}}  (vbi.traffic.flows)
     min_gap: 5.0                     # m, least clearance between trucks of one lane
     fleet:
       - name: 2-axle
@@ -33,93 +35,16 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
+from vbi.input.distributions import NumericDistribution
 from vbi.spec import Finite, Fraction, NonNegative, Positive, PositiveInt, Spec, bad
-from vbi.traffic.distributions import Marginal
+from vbi.traffic.flows import FLOW_PROFILES, HOURS, hourly_flow
 
 __all__ = ["ClassSpec", "LaneSpec", "StatisticsSpec", "TrafficSpec"]
 
 
-class _Bounds(Spec):
-    low: Finite() | None = None
-    high: Finite() | None = None
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.low is not None and self.high is not None and self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        return self
-
-    def marginal(self) -> Marginal:
-        params = self.model_dump(exclude={"distribution", "low", "high"})
-        return Marginal(self.distribution, params, self.low, self.high)
-
-
-class Fixed(Spec):
-    """Every truck the same ``value``."""
-
-    distribution: Literal["fixed"]
-    value: Finite()
-
-    def marginal(self) -> Marginal:
-        return Marginal("fixed", {"value": self.value})
-
-
-class Uniform(Spec):
-    """Uniform on [low, high]."""
-
-    distribution: Literal["uniform"]
-    low: Finite()
-    high: Finite()
-
-    @model_validator(mode="after")
-    def _order(self):
-        if self.high <= self.low:
-            raise bad("'high' ({high}) must exceed 'low' ({low})", high=self.high, low=self.low)
-        return self
-
-    def marginal(self) -> Marginal:
-        return Marginal("uniform", {"low": self.low, "high": self.high}, self.low, self.high)
-
-
-class Normal(_Bounds):
-    """Normal of ``mean`` and ``std``, optionally truncated to [low, high]."""
-
-    distribution: Literal["normal"]
-    mean: Finite()
-    std: Positive()
-
-
-class LogNormal(_Bounds):
-    """Lognormal of the given ``mean`` and ``std`` of the variable (not of its log)."""
-
-    distribution: Literal["lognormal"]
-    mean: Positive()
-    std: Positive()
-
-
-class Mixture(_Bounds):
-    """A mixture of normals: ``weights`` (normalised), ``means``, ``stds``."""
-
-    distribution: Literal["mixture"]
-    weights: Annotated[list[NonNegative()], Field(min_length=1)]
-    means: list[Finite()]
-    stds: list[Positive()]
-
-    @model_validator(mode="after")
-    def _lengths(self):
-        n = len(self.weights)
-        if len(self.means) != n or len(self.stds) != n:
-            raise bad("weights, means and stds must have one entry per component")
-        if sum(self.weights) <= 0:
-            raise bad("the weights sum to 0")
-        return self
-
-
-Distribution = Annotated[
-    Fixed | Uniform | Normal | LogNormal | Mixture, Field(discriminator="distribution")
-]
+Distribution = NumericDistribution
 
 
 class SharesSpec(Spec):
@@ -180,20 +105,67 @@ class ClassSpec(Spec):
         return out
 
 
+#: 24 flows (trucks/h), hour 0 to hour 23 of every day.
+HourlyFlows = Annotated[list[NonNegative("trucks/h")], Field(min_length=HOURS, max_length=HOURS)]
+
+
+class FlowProfileSpec(Spec):
+    """``daily`` trucks a day spread over the hours by ``profile``: a named shape
+    (:data:`vbi.traffic.flows.FLOW_PROFILES`) or 24 relative weights, hour 0 first."""
+
+    profile: Literal[tuple(FLOW_PROFILES)] | HourlyFlows
+    daily: Positive("trucks/day")
+
+    @model_validator(mode="after")
+    def _weights(self):
+        if not isinstance(self.profile, str) and not sum(self.profile) > 0:
+            raise bad("the profile's 24 weights are all 0")
+        return self
+
+
+def _flow_form(value: Any) -> str:
+    if isinstance(value, list | tuple):
+        return "hourly-flows"
+    return "flow-profile" if isinstance(value, dict | FlowProfileSpec) else "one-flow"
+
+
+#: A lane's flow: one number, 24 hourly numbers, or a named profile (picked by its form, so
+#: that a mistake is reported against the form written).
+LaneFlow = Annotated[
+    Annotated[Positive("trucks/h"), Tag("one-flow")]
+    | Annotated[HourlyFlows, Tag("hourly-flows")]
+    | Annotated[FlowProfileSpec, Tag("flow-profile")],
+    Discriminator(_flow_form),
+]
+
+
 class LaneSpec(Spec):
-    """A lane: its direction and its flow (``flow`` in trucks per hour: Poisson arrivals; or
-    a ``headway`` distribution in s)."""
+    """A lane: its direction, its centre line ``y`` across a deck (m, positive left;
+    default 0) and its flow: ``flow`` in trucks per hour (Poisson arrivals), one number for
+    the whole day, 24 numbers (hour 0 to 23) or ``{profile, daily}``; or a ``headway``
+    distribution in s."""
 
     name: Annotated[str, Field(min_length=1)]
     direction: Literal[1, -1] = 1
-    flow: Positive("trucks/h") | None = None
+    y: Finite("m") | None = None  # the lane's centre line across a deck (a beam ignores it)
+    flow: LaneFlow | None = None
     headway: Distribution | None = None
 
     @model_validator(mode="after")
     def _one_of(self):
         if (self.flow is None) == (self.headway is None):
             raise bad("give exactly one of 'flow' (trucks/h) and 'headway' (s)")
+        if isinstance(self.flow, list) and not sum(self.flow) > 0:
+            raise bad("the 24 hourly flows are all 0 trucks/h")
         return self
+
+    def hourly(self):
+        """The 24 hourly flows (trucks/h) of a flow that varies over the day, else None."""
+        if isinstance(self.flow, FlowProfileSpec):
+            return hourly_flow(self.flow.profile, self.flow.daily)
+        if isinstance(self.flow, list):
+            return hourly_flow(self.flow, sum(self.flow))
+        return None
 
 
 class StatisticsSpec(Spec):

@@ -6,7 +6,8 @@ study (``n_runs``, ``case_data``, ``values``, ``parameters``, ``numeric_paramete
 exactly as ``vbi batch`` runs a study. Run ``i`` is event ``i`` of the stream; its case has
 every truck of the event as a vehicle (scaled from its class's parent,
 :mod:`vbi.traffic.fleet`), the traffic file's road (a realisation per event from the run
-seed, as in a study), solver and sensors. The reducer's static reference (the static axle
+seed, as in a study, and per lane: lane j's trucks ride ``road_lane`` j, :mod:`vbi.road.lanes`),
+solver and sensors. The reducer's static reference (the static axle
 loads at the same positions, :mod:`vbi.reduce`) is each event's static twin.
 """
 
@@ -32,8 +33,8 @@ from vbi.vehicle.model import STANDARD_GRAVITY
 
 __all__ = ["FORMAT", "TrafficStudy", "check_document", "load_traffic", "traffic_study"]
 
-#: Version of the normalised form that the digest is taken of.
-FORMAT = 1
+#: Version of the normalised form that the digest is taken of (2: a road per lane).
+FORMAT = 2
 
 #: Parameters recorded per event (numeric ones first).
 PARAMETERS = ("day", "t_s", "n_trucks", "gross_weight_n", "trucks")
@@ -94,6 +95,9 @@ def _class_model(doc: Document, k: int, c: ClassSpec, parent: dict) -> ClassMode
 
 def _lane_model(lane) -> LaneModel:
     headway = lane.headway.marginal() if lane.headway is not None else None
+    hourly = lane.hourly()
+    if hourly is not None:  # a flow that varies over the day
+        return LaneModel(lane.name, lane.direction, float(np.mean(hourly)) / 3600.0, None, hourly)
     flow = lane.flow / 3600.0 if lane.flow is not None else None
     return LaneModel(lane.name, lane.direction, flow, headway)
 
@@ -266,6 +270,8 @@ class TrafficStudy:
                 "speed": float(self.stream.speed[k]),
                 "start": float(x),
                 "direction": int(directions[self.stream.lane[k]]),
+                "road_lane": int(self.stream.lane[k]) + 1,  # each lane its own road
+                **({} if (y := spec.lanes[self.stream.lane[k]].y) is None else {"y": y}),
             }
             for k, x in zip(trucks, starts, strict=True)
         ]
@@ -305,7 +311,7 @@ def expand_event(recipe: dict) -> dict:
     case["vehicles"] = [
         {
             "model": _vehicle(v["truck"], recipe["parents"][str(v["truck"]["parent"])]),
-            **{k: v[k] for k in ("speed", "start", "direction")},
+            **{k: v[k] for k in ("speed", "start", "direction", "road_lane", "y") if k in v},
         }
         for v in recipe["case"]["vehicles"]
     ]
@@ -351,7 +357,7 @@ def traffic_study(
     data, length = bridge_data(bridge)
     if seed is None:
         seed = traffic.spec.seed if traffic.spec.seed is not None else fresh_entropy()
-    expected = sum((lane.flow or 1.0 / lane.headway.mean()) * days * DAY for lane in traffic.lanes)
+    expected = sum(lane.mean_rate() * days * DAY for lane in traffic.lanes)
     too_many = over_limit("study_runs", expected)
     if too_many:
         raise InputError(Problem("--days", (), f"about {too_many} trucks; simulate fewer days"))
