@@ -360,12 +360,17 @@ def _key_path(doc: Document, at: KeyPath, key: str) -> KeyPath:
 def _check_value(
     doc: Document, base: Document, at: KeyPath, path: KeyPath, value: Any, cache: dict
 ) -> None:
-    """The base case with one value set must be valid (alone, without the other keys)."""
-    from vbi.checks import case_from_document
+    """The base case with one value set must be valid (alone, without the other keys).
 
+    The values share their validated bridge and vehicles (a sweep of 50 speeds validated the
+    same modal bridge 50 times: its modes each time)."""
+    from vbi.batch.cases import CaseBuilder
+
+    builder = cache.setdefault(CaseBuilder, CaseBuilder(record_text=False))
     try:
         data = set_key(_inline(base, json.loads(json.dumps(base.data)), cache), path, value)
-        case_from_document(Document(_inline(base, data, cache), base.source, base.path))
+        data = _inline(base, data, cache)
+        builder.build(data, base.source, str(base.path) if base.path else None)
     except InputError as exc:
         raise InputError(
             doc.problem(
