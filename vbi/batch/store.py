@@ -397,15 +397,23 @@ def _sensor_value(o: Outcome, name: str, where: tuple[str, str]) -> float:
 
 
 def _wheel_extremes(summary: dict | None) -> tuple[float, float, float, float]:
-    lo = hi = lo_r = hi_r = np.nan
+    """(min, max) of the wheels' contact forces (N) and of their ratios to the static loads,
+    NaN entries ignored (NaN if none), in plain Python: the parent does it for every run."""
+    lows, highs, low_r, high_r = [], [], [], []
     for w in (summary or {}).get("wheels", []):
         if w.get("min_n") is None:
             continue
-        lo, hi = np.nanmin([lo, w["min_n"]]), np.nanmax([hi, w["max_n"]])
+        lows.append(float(w["min_n"]))
+        highs.append(float(w["max_n"]))
         if w.get("static_n"):
-            lo_r = np.nanmin([lo_r, w["min_n"] / w["static_n"]])
-            hi_r = np.nanmax([hi_r, w["max_n"] / w["static_n"]])
-    return float(lo), float(hi), float(lo_r), float(hi_r)
+            low_r.append(w["min_n"] / w["static_n"])
+            high_r.append(w["max_n"] / w["static_n"])
+    return _extreme(lows, min), _extreme(highs, max), _extreme(low_r, min), _extreme(high_r, max)
+
+
+def _extreme(values: list, pick) -> float:
+    finite = [v for v in values if v == v]  # (NaN != NaN)
+    return float(pick(finite)) if finite else float("nan")
 
 
 def _encode(row: dict) -> dict:
