@@ -21,8 +21,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
-from scipy.special import ndtr, ndtri
 
 __all__ = ["KINDS", "Marginal"]
 
@@ -81,7 +79,8 @@ class Marginal:
             return np.clip((x - p["low"]) / (p["high"] - p["low"]), 0.0, 1.0)
         w = np.asarray(p["weights"], float) / np.sum(p["weights"])  # mixture
         return sum(
-            wk * stats.norm.cdf(x, m, s) for wk, m, s in zip(w, p["means"], p["stds"], strict=True)
+            wk * ndtr((np.asarray(x, float) - m) / s)
+            for wk, m, s in zip(w, p["means"], p["stds"], strict=True)
         )
 
     def _ppf(self, u: np.ndarray) -> np.ndarray:
@@ -145,7 +144,7 @@ class Marginal:
             b = np.inf if self.high is None else (self.high - m) / sd
             if self.low is None and self.high is None:
                 return float(m)
-            pdf = stats.norm.pdf
+            pdf = _normal_pdf
             return float(m + sd * (pdf(a) - pdf(b)) / (ndtr(b) - ndtr(a)))
         mu, sigma = self._log_parameters()  # lognormal
         if self.low is None and self.high is None:
@@ -154,3 +153,23 @@ class Marginal:
         lb = np.inf if self.high is None else (math.log(self.high) - mu) / sigma
         part = ndtr(lb - sigma) - ndtr(la - sigma)
         return float(p["mean"] * part / (ndtr(lb) - ndtr(la)))
+
+
+def _normal_pdf(z: float) -> float:
+    """The standard normal density (as ``scipy.stats.norm.pdf``; 0 at ±inf)."""
+    return float(np.exp(-(z**2) / 2.0) / np.sqrt(2 * np.pi))
+
+
+def ndtr(x):
+    """The standard normal CDF (``scipy.special.ndtr``, imported on first use: scipy.special
+    and scipy.stats cost a study's start-up 0.3 s and most studies draw no normal values)."""
+    from scipy.special import ndtr as f
+
+    return f(x)
+
+
+def ndtri(u):
+    """Its inverse (``scipy.special.ndtri``, imported on first use)."""
+    from scipy.special import ndtri as f
+
+    return f(u)
