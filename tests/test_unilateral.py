@@ -195,7 +195,11 @@ def test_lockstep_runs_keep_their_own_active_sets():
     group = march_lockstep([p.system for p in preps])
     airborne = []
     for solo, lock in zip(solos, group, strict=True):
-        np.testing.assert_allclose(lock.contact_force, solo.contact_force, rtol=1e-9, atol=1e-6)
+        # the two engines sum in different orders: round-off of the 51 kN static force
+        scale = np.abs(solo.contact_force).max()
+        np.testing.assert_allclose(
+            lock.contact_force, solo.contact_force, rtol=1e-9, atol=1e-9 * scale
+        )
         np.testing.assert_array_equal(lock.contact_force == 0.0, solo.contact_force == 0.0)
         for j, tol in enumerate((1e-9, 1e-9, 1e-6)):  # q̈ = a0 (q₁ − q₀) + …: amplified
             scale = np.abs(solo.state[:, j]).max()

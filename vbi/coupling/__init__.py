@@ -23,7 +23,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from vbi.coupling.coupled import CoupledMethod
 from vbi.coupling.errors import (
@@ -88,6 +88,49 @@ def options_from(method: str, solver: Any) -> dict[str, Any]:
     return {k: getattr(solver, k) for k in names if hasattr(solver, k)}
 
 
+_BLAS: list = []
+#: Parts of the file names of the BLAS libraries threadpoolctl controls (OpenBLAS, MKL, BLIS,
+#: FlexiBLAS, Arm PL).
+_BLAS_NAMES = ("blas", "mkl", "blis", "armpl")
+
+
+def blas_pools() -> ThreadpoolController:
+    """The process's BLAS thread pools, found once per process.
+
+    ``ThreadpoolController()`` resolves the path of every loaded library (about 130 in a
+    ``vbi run``: 5–15 ms, a third of a crossing's march). On Linux only the libraries whose
+    file names look like a BLAS are handed to threadpoolctl; elsewhere, or if that finds
+    none, the full scan."""
+    if not _BLAS:
+        _BLAS.append(_blas_pools())
+    return _BLAS[0]
+
+
+def _basename(path: str) -> str:
+    return path.rsplit("/", 1)[-1].lower()
+
+
+def _blas_pools() -> ThreadpoolController:
+    try:
+        with open("/proc/self/maps") as f:
+            names = set(f.read().split())
+        paths = {
+            p
+            for p in names
+            if p[0] == "/" and ".so" in p and any(k in _basename(p) for k in _BLAS_NAMES)
+        }
+        found = ThreadpoolController.__new__(ThreadpoolController)
+        found.lib_controllers = []
+        for path in sorted(paths):
+            found._make_controller_from_path(path)
+        found = found.select(user_api="blas")
+        if found.lib_controllers:
+            return found
+    except (OSError, AttributeError, TypeError, ValueError):  # not Linux, another threadpoolctl
+        pass
+    return ThreadpoolController().select(user_api="blas")
+
+
 def march(
     system: CoupledSystem,
     method: str = "lagrange",
@@ -117,7 +160,7 @@ def march(
     """
     impl = _method(method)(system, progress=progress, **options)
     # The per-step work is small matrix products: BLAS threads only contend for them.
-    with threadpool_limits(limits=1, user_api="blas"):
+    with blas_pools().limit(limits=1):
         try:
             return impl.run(on_chunk, chunk)
         except np.linalg.LinAlgError as exc:

@@ -43,6 +43,11 @@ __all__ = ["LagrangeMethod"]
 #: _CHUNK_ENTRIES: at most that many floats of responses K̂⁻¹Bᵀ per chunk).
 _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
+#: Steps whose operators the row kernel builds together (:func:`_march_rows`): small enough
+#: that their temporaries (a few hundred kB) are reused from the allocator's memory instead
+#: of being mapped and page-faulted again for every block (measured: a 512-step block
+#: faulted ~2,500–6,000 pages per 40-element crossing, 64 steps none after the first).
+_BLOCK = 64
 
 
 def _march_forces(
@@ -92,7 +97,9 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     only between the wheels' DOFs: gathered from K̂_b⁻¹ where it is held, or from its columns
     at those DOFs where the solver offers them (``inverse_block``: a deck), else from one
     multi-right-hand-side banded solve per chunk. With a dense K̂_b⁻¹ the response of q to
-    unit contact forces, [K̂_b⁻¹ N_kᵀ; −K̂_v⁻¹ Gᵀ], is returned too (rows gathered from K̂_b⁻¹);
+    unit contact forces, [K̂_b⁻¹ N_kᵀ; −K̂_v⁻¹ Gᵀ], is returned too: the chunk's contact rows
+    as a dense (m n_w, nb) matrix times K̂_b⁻¹ (one matrix product: faster than gathering
+    K̂_b⁻¹'s rows, and the same for a modal bridge, whose rows are as wide as the bridge);
     the banded loop instead solves once more per step.
 
     Returns
@@ -106,16 +113,19 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     w = c.w[lo:hi]
     inv = solver.inverse  # symmetric (None for huge banded bridges)
     response = None
-    if solver.predicts_by_inverse:
+    if solver.predicts_by_inverse:  # dense contact rows: two matrix products
         nb = inv.shape[0]
         response = np.empty((m, n_w, nb + Zg.shape[0]))
-        response[:, :, :nb] = np.matmul(w[:, :, None, :], inv[D].reshape(m, n_w, width, nb))[
-            :, :, 0
-        ]
+        rows = _scatter(c, lo, hi, w, nb).reshape(m * n_w, nb)
+        response[:, :, :nb] = (rows @ inv).reshape(m, n_w, nb)
         response[:, :, nb:] = -Zg.T
-        at = np.take_along_axis(response[:, :, :nb], D[:, None, :], axis=2)  # (m, j, i k)
-        at = at.reshape(m, n_w, n_w, width).transpose(0, 2, 3, 1)  # (m, i, k, j) = Y_j[d_ik]
-    elif inv is not None or hasattr(solver, "inverse_block"):
+        at = np.matmul(_scatter(c, lo, hi, bw[lo:hi], nb), response[:, :, :nb].transpose(0, 2, 1))
+        S = at + s_const
+        force, keep, eye_force, _ = forces
+        if force.any():
+            S = S * keep + eye_force
+        return np.linalg.inv(S), response
+    if inv is not None or hasattr(solver, "inverse_block"):
         # K̂⁻¹ between the DOFs the chunk's wheels touch: held, or its columns there
         touched, local = np.unique(D, return_inverse=True)
         if inv is not None:
@@ -293,6 +303,149 @@ def _march_loop(
         careful = airborne  # the next chunk looks at every step only while a wheel flies
 
 
+def _scatter(c, lo: int, hi: int, weights: np.ndarray, nb: int) -> np.ndarray:
+    """Contact rows of steps lo..hi-1 as dense (m, n_w, nb): ``weights`` (m, n_w, width) summed
+    at the wheels' DOFs (one bincount)."""
+    m, n_w = weights.shape[:2]
+    base = (np.arange(m * n_w) * nb).reshape(m, n_w, 1)
+    flat = np.bincount((base + c.dofs[lo:hi]).ravel(), weights.ravel(), minlength=m * n_w * nb)
+    return flat.reshape(m, n_w, nb)
+
+
+def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int) -> np.ndarray:
+    """Dense contact rows C (m, n_w, 2N + n_w) of steps lo..hi-1 (see :func:`_march_rows`):
+    the right-hand side of step k's contact system is C_k z with z = [q̄ (N), V (n_w), h (N)],
+    q̄ and h on the augmented DOFs (the unit DOF n carries the road term e and the moving
+    forces' loads)."""
+    m, n_w = bw[lo:hi].shape[:2]
+    Z = 2 * N + n_w
+    d = c.dofs[lo:hi]
+    base = (np.arange(m * n_w) * Z).reshape(m, n_w, 1)
+    index = np.concatenate([base + d, base + (N + n_w) + d], axis=2)
+    weight = np.concatenate([bw[lo:hi], rw[lo:hi]], axis=2)
+    C = np.bincount(index.ravel(), weight.ravel(), minlength=m * n_w * Z).reshape(m, n_w, Z)
+    C[:, np.arange(n_w), N + np.arange(n_w)] += 1.0  # the vehicle rows V
+    C[:, :, N - 1] += e[lo:hi]
+    force, keep, _, load_force = forces
+    if force.any():  # a moving force's row reads λ_i = P_i
+        C *= keep[None]
+        C[:, :, N - 1] += load_force
+    return C
+
+
+def _march_rows(
+    window,
+    c,
+    solver,
+    R,
+    const,
+    e,
+    HG,
+    update,
+    bw,
+    rw,
+    s_const,
+    Zg,
+    forces,
+    step_done,
+    free=None,
+    prior=None,
+    size=_CHUNK,
+) -> None:
+    """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): seven small products a
+    step, every one a method call on contiguous arrays (no temporaries, no fancy indexing).
+
+    The march runs on augmented rows [q, 1 | q̇, 0 | q̈, 0] (N = n + 1 DOFs: a constant unit DOF
+    carries gravity, the road term and the moving forces' loads; Newmark keeps its velocity and
+    acceleration exactly 0) in a buffer of its own, copied into the window's chunk once per
+    chunk. Per step, with x̃ the previous row:
+
+        [q̄, V] = R̃ x̃,   h = HG₀ · [q₀; q̇₀; q̈₀],   λ = S_k⁻¹ (C_k [q̄, V, h]),
+        q₁ = q̄ − resp_kᵀ λ,   [q̇₁, q̈₁] = update · [q₀; q̇₀; q̈₀; q₁],
+
+    the algebra of :func:`_march_loop` with its gathers at the wheels' DOFs replaced by the dense
+    contact rows C_k of the chunk (:func:`_contact_rows`). Generalised-α adds the previous
+    step's forces to q̄ and V before λ (two more products); unilateral contact is handled as in
+    :func:`_march_loop`.
+    """
+    blend = prior[0] if prior is not None else 0.0
+    n_t, n_w = c.w.shape[:2]
+    unilateral = free is not None and bool(free.any())
+    active = np.ones(n_w, dtype=bool)
+    airborne = careful = False
+    n = window.n
+    N = n + 1
+    Rt = np.zeros((N + n_w, 3 * N))  # [q̄ (N); V (n_w)] from the augmented row
+    for j in range(3):
+        Rt[:n, j * N : j * N + n] = R[:n, j * n : (j + 1) * n]
+        Rt[N:, j * N : j * N + n] = R[n:, j * n : (j + 1) * n]
+    Rt[:n, n] = const[:n]
+    Rt[n, n] = 1.0
+    Rt[N:, n] = const[n:]
+    h_coef = np.ascontiguousarray(HG[0])
+    if prior is not None:
+        vehicle_prior = np.ascontiguousarray(prior[1][n - solver.n :])  # r (−G K̂_v⁻¹ Gᵀ)
+    size = max(1, min(size, max(8, _CHUNK_ENTRIES // (2 * N * n_w))))
+    block = max(1, min(size, _BLOCK))
+    buffer = np.zeros((min(size, n_t - 1) + 1, 3, N))
+    buffer[:, 0, n] = 1.0
+    z = np.empty(2 * N + n_w)
+    qbar, vrows, h = z[:N], z[N : N + n_w], z[N + n_w :]
+    pred = z[: N + n_w]
+    tmp = np.empty(N)
+    ntmp = np.empty(n_w)
+    rhs = np.empty(n_w)
+    for lo, hi, state, lam_hist in window.chunks(size):
+        m = hi - lo
+        X = buffer[: m + 1]
+        X[0, :, :n] = state[0]
+        flat = X.reshape(m + 1, 3 * N)
+        rows = X.reshape(-1, N)
+        for a in range(lo, hi, block):
+            b = min(hi, a + block)
+            S_all, response = _chunk_operators(solver, c, a - 1, b, bw, s_const, forces, Zg)
+            S_inv = S_all[1:]
+            resp = np.zeros((b - a + 1, n_w, N))  # row i: step a − 1 + i
+            resp[:, :, :n] = response
+            if blend:
+                resp_prev = blend * resp
+            C = _contact_rows(c, a, b, bw, rw, e, forces, N)
+            first = a
+            while True:
+                for k in range(first, b):
+                    j, i = k - lo, k - a
+                    Rt.dot(flat[j], out=pred)  # ndarray.dot: a third of np.matmul's call cost
+                    h_coef.dot(X[j], out=h)
+                    if blend:  # generalised-α: the previous contact forces are a known load
+                        lam_hist[j].dot(resp_prev[i], out=tmp)
+                        qbar -= tmp
+                        vehicle_prior.dot(lam_hist[j], out=ntmp)
+                        vrows += ntmp
+                    C[i].dot(z, out=rhs)
+                    lam = lam_hist[j + 1]
+                    S_inv[i].dot(rhs, out=lam)
+                    if careful and (airborne or lam.min() < 0.0):
+                        lam[:], active = active_set_solve(S_inv[i], rhs, free, active)
+                        airborne = not active.all()
+                    lam.dot(resp[i + 1], out=tmp)
+                    np.subtract(qbar, tmp, out=X[j + 1, 0])
+                    update.dot(rows[3 * j : 3 * j + 4], out=X[j + 1, 1:])
+                    step_done(k)
+                if careful or not unilateral:
+                    break
+                # as in _march_loop: from the block's first tension on, march it again with
+                # the active set at every step
+                tension = np.flatnonzero(
+                    lam_hist[first - lo + 1 : b - lo + 1, free].min(axis=1) < 0
+                )
+                if not len(tension):
+                    break
+                first += int(tension[0])
+                careful = True
+            careful = airborne
+        state[1:] = X[1:, :, :n]
+
+
 class LagrangeMethod(CouplingMethod):
     """Lagrange-multiplier coupling (the default): factor once, a small system per step.
 
@@ -305,6 +458,9 @@ class LagrangeMethod(CouplingMethod):
     name = "lagrange"
     options = (CONTACT_OPTION,)
     streams = True
+    #: The time loop of a bridge with a held K̂_b⁻¹: "rows" (:func:`_march_rows`, a few
+    #: products per step) or "gathers" (:func:`_march_loop`, the right-hand side formed).
+    kernel = "rows"
 
     def march(self) -> None:
         system = self.system
@@ -332,6 +488,32 @@ class LagrangeMethod(CouplingMethod):
         e = system.road_term()
         bw = c.w + (ops.rho[None, :] * c.velocity)[:, :, None] * c.dw  # (n_t, n_w, width)
         rw = ops.rho[None, :, None] * c.w
+        free = (
+            (system.kind != CoupledSystem.FORCE) if self.opts["contact"] == "unilateral" else None
+        )
+        prior = (ops.blend, ops.prior) if ops.blend else None
+        forces = (ops.force, ops.keep, ops.eye_force, ops.load_force)
+        if solver.predicts_by_inverse and self.kernel == "rows":
+            _march_rows(
+                window,
+                c,
+                solver,
+                ops.R,
+                ops.const,
+                e,
+                ops.HG,
+                ops.effective.update,
+                bw,
+                rw,
+                ops.s_const,
+                ops.Zg,
+                forces,
+                self.step_done,
+                free=free,
+                prior=prior,
+                size=self.chunk,
+            )
+            return
         _march_loop(
             window,
             c,
