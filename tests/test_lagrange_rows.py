@@ -1,0 +1,132 @@
+"""The row kernel of the Lagrange march (a bridge with a held K̂⁻¹: dense beams, modal bridges).
+
+:func:`vbi.coupling.lagrange._march_rows` regroups the algebra of the gather kernel
+(:func:`vbi.coupling.lagrange._march_loop`, the second method here): the contact operators of
+64-step blocks are built together (dense contact rows times K̂⁻¹, one matrix product), the
+constant loads ride on an augmented unit DOF, and a step is seven small products. Both must
+give the same march — the same contact forces, lift-off steps and states — up to the
+round-off of summing in another order, on every path: a dense beam and a modal bridge,
+unilateral lift-off, generalised-α (the previous step's forces as a load), moving-force
+wheels beside a vehicle's, and window chunks that split the blocks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from crossing import SS25, make_case
+
+from vbi.coupling import blas_pools, march
+from vbi.coupling.lagrange import LagrangeMethod
+from vbi.prepare import prepare
+
+BUMP = {"profile": "bump", "at": 3.0, "length": 1.0, "height": 0.08}
+MODAL = {"kind": "modal", "of": "ss-25m", "modes": 12}
+DAMPED = {**SS25, "damping": {"ratio": 0.03}}
+#: Round-off of the other summation order, relative to each quantity's largest value
+#: (accelerations are second differences of displacements: their round-off is amplified).
+TOL = (1e-10, 1e-10, 1e-8)
+
+
+def _both(system, **options):
+    out = {}
+    for kernel in ("gathers", "rows"):
+        try:
+            LagrangeMethod.kernel = kernel
+            out[kernel] = march(system, "lagrange", **options)
+        finally:
+            LagrangeMethod.kernel = "rows"
+    return out["gathers"], out["rows"]
+
+
+def _same(reference, rows) -> None:
+    scale = np.abs(reference.contact_force).max()
+    np.testing.assert_allclose(
+        rows.contact_force, reference.contact_force, rtol=0, atol=1e-10 * scale
+    )
+    np.testing.assert_array_equal(rows.contact_force == 0.0, reference.contact_force == 0.0)
+    for j, tol in enumerate(TOL):
+        scale = np.abs(reference.state[:, j]).max()
+        np.testing.assert_allclose(
+            rows.state[:, j], reference.state[:, j], rtol=0, atol=tol * scale
+        )
+
+
+@pytest.mark.parametrize("bridge", [DAMPED, MODAL], ids=["dense beam", "modal"])
+@pytest.mark.parametrize("newmark", ["average-acceleration", "generalized-alpha"])
+def test_a_jumping_quarter_car_lifts_off_the_same_way_with_both_kernels(bridge, newmark):
+    prep = prepare(
+        make_case(
+            bridge=bridge,
+            vehicles=[{"model": "quarter-car", "speed": 30.0, "start": -2.0}],
+            road=BUMP,
+            solver={"dt": 1e-3, "newmark": newmark},
+        )
+    )
+    assert prep.system.n_steps > 3 * 64  # several blocks
+    gathers, rows = _both(prep.system, chunk=100)  # chunks that split the 64-step blocks
+    airborne = rows.contact_force[:, 0] == 0.0
+    assert airborne.sum() > 10 and not airborne[-1]  # it flew, and landed
+    _same(gathers, rows)
+    assert rows.stats["bridge_solver"] == ("diagonal" if bridge is MODAL else "dense")
+
+
+def test_a_truck_and_a_moving_force_on_a_modal_bridge_agree_with_both_kernels():
+    vehicles = [
+        {"model": "5-axle-articulated", "speed": 25.0, "start": -10.0},
+        {
+            "model": {"kind": "moving-force", "axles": [{"x": 0.0, "load": 1.0e5}]},
+            "speed": 18.0,
+            "start": 30.0,
+            "direction": -1,
+        },
+    ]
+    prep = prepare(
+        make_case(
+            bridge=MODAL,
+            vehicles=vehicles,
+            road={"profile": "iso8608", "class": "B", "seed": 3},
+            solver={"dt": 2e-3, "newmark": "generalized-alpha"},
+        )
+    )
+    gathers, rows = _both(prep.system, contact="bilateral")
+    assert (rows.contact_force[:, -1] == 1.0e5).all()  # the moving force is its load
+    _same(gathers, rows)
+
+
+def test_the_row_kernel_streams_with_bounded_memory():
+    prep = prepare(
+        make_case(
+            bridge=DAMPED,
+            vehicles=[{"model": "quarter-car", "speed": 30.0, "start": -2.0}],
+            road=BUMP,
+            solver={"dt": 1e-3},
+        )
+    )
+    whole = march(prep.system, "lagrange")
+    got = []
+    streamed = march(
+        prep.system,
+        "lagrange",
+        on_chunk=lambda lo, s, f: got.append((lo, s.copy(), f.copy())),
+        chunk=50,
+    )
+    assert streamed.state is None and max(len(s) for _, s, _ in got) <= 51
+    state = np.concatenate([s for _, s, _ in got])
+    force = np.concatenate([f for _, _, f in got])
+    # the same steps, chunked or not (blocks cut elsewhere: products summed in other orders)
+    np.testing.assert_allclose(force, whole.contact_force, rtol=0, atol=1e-12 * force.max())
+    for j in range(3):
+        scale = np.abs(whole.state[:, j]).max()
+        np.testing.assert_allclose(state[:, j], whole.state[:, j], rtol=0, atol=1e-11 * scale)
+
+
+def test_the_blas_pools_are_found_once_and_left_as_they_were():
+    pools = blas_pools()
+    assert pools is blas_pools()
+    before = [p["num_threads"] for p in pools.info()]
+    prep = prepare(
+        make_case(bridge=MODAL, vehicles=[{"model": "quarter-car", "speed": 20.0, "start": -1.0}])
+    )
+    march(prep.system, "lagrange")
+    assert [p["num_threads"] for p in pools.info()] == before
