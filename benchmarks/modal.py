@@ -10,7 +10,10 @@
   front axle 13 m before the bridge, summaries kept, ``vbi batch`` on ``-j`` workers
   (lockstep groups). Run-steps/s = Σ steps / wall time. ``--runs`` scales the study down.
 
-    .venv/bin/python benchmarks/modal.py [-j 2] [--runs 10000] [--json]
+    .venv/bin/python benchmarks/modal.py [-j 2] [--runs 10000] [--json] [--no-study]
+
+Target (issue #13): a 20-mode Lagrange step <= 10 us; every per-step line prints the machine's
+1-minute load average beside its figures.
 """
 
 from __future__ import annotations
@@ -84,6 +87,7 @@ def per_step(repeat: int) -> dict:
             "steps": n,
             "march_us_per_step": 1e6 * best_march / n,
             "simulate_us_per_step": 1e6 * best_run / n,
+            "load_average": os.getloadavg()[0],
         }
     return out
 
@@ -116,16 +120,31 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=int, default=10000, help="crossings of the study")
     parser.add_argument("--repeat", type=int, default=5, help="timings per bridge (best)")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--no-study", action="store_true", help="the per-step table only")
     args = parser.parse_args(argv)
-    data = {"per_step": per_step(args.repeat), "study": study(args.runs, args.jobs)}
+    data = {"per_step": per_step(args.repeat)}
+    if not args.no_study:
+        data["study"] = study(args.runs, args.jobs)
     if args.json:
         print(json.dumps(data, indent=2))
         return 0
     rows = [
-        [k, v["bridge_dofs"], v["steps"], v["march_us_per_step"], v["simulate_us_per_step"]]
+        [
+            k,
+            v["bridge_dofs"],
+            v["steps"],
+            v["march_us_per_step"],
+            v["simulate_us_per_step"],
+            v["load_average"],
+        ]
         for k, v in data["per_step"].items()
     ]
-    print(format_table(["bridge", "DOFs", "steps", "march µs/step", "simulate µs/step"], rows))
+    headers = ["bridge", "DOFs", "steps", "march µs/step", "simulate µs/step", "load"]
+    print(format_table(headers, rows))
+    t20 = data["per_step"]["20 modes"]["march_us_per_step"]
+    print(f"20-mode march step: {t20:.1f} µs, target <= 10: {'ok' if t20 <= 10 else 'NOT met'}")
+    if args.no_study:
+        return 0
     s = data["study"]
     print(
         f"\nstudy: {s['runs']} crossings ({s['failed']} failed) on {s['jobs']} workers, "

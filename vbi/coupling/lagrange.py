@@ -44,9 +44,11 @@ __all__ = ["LagrangeMethod"]
 _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
 #: Steps whose operators the row kernel builds together (:func:`_march_rows`): small enough
-#: that their temporaries (a few hundred kB) are reused from the allocator's memory instead
-#: of being mapped and page-faulted again for every block (measured: a 512-step block
-#: faulted ~2,500–6,000 pages per 40-element crossing, 64 steps none after the first).
+#: that their temporaries (~0.5 MB on a 40-element beam) are mostly reused from the
+#: allocator's memory instead of being mapped and page-faulted again for every block, large
+#: enough that the per-block work is spread (measured on the 40-element crossing, warm, µs a
+#: step: 24 / 20 / 18 / 19 / 28 for 16 / 32 / 64 / 128 / 512 steps; 20 modes: 18 / 14 / 12.5
+#: / 12 / 15).
 _BLOCK = 64
 
 
@@ -352,7 +354,7 @@ def _march_rows(
     prior=None,
     size=_CHUNK,
 ) -> None:
-    """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): seven small products a
+    """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): six small products a
     step, every one a method call on contiguous arrays (no temporaries, no fancy indexing).
 
     The march runs on augmented rows [q, 1 | q̇, 0 | q̈, 0] (N = n + 1 DOFs: a constant unit DOF
@@ -360,7 +362,7 @@ def _march_rows(
     acceleration exactly 0) in a buffer of its own, copied into the window's chunk once per
     chunk. Per step, with x̃ the previous row:
 
-        [q̄, V] = R̃ x̃,   h = HG₀ · [q₀; q̇₀; q̈₀],   λ = S_k⁻¹ (C_k [q̄, V, h]),
+        [q̄, V] = R̃ x̃,   h = HG₀ · [q₀; q̇₀; q̈₀],   λ = (S_k⁻¹ C_k) [q̄, V, h],
         q₁ = q̄ − resp_kᵀ λ,   [q̇₁, q̈₁] = update · [q₀; q̇₀; q̈₀; q₁],
 
     the algebra of :func:`_march_loop` with its gathers at the wheels' DOFs replaced by the dense
@@ -392,7 +394,8 @@ def _march_rows(
     z = np.empty(2 * N + n_w)
     qbar, vrows, h = z[:N], z[N : N + n_w], z[N + n_w :]
     pred = z[: N + n_w]
-    tmp = np.empty(N)
+    qbar_n = qbar[:n]
+    tmp = np.empty(n)
     ntmp = np.empty(n_w)
     rhs = np.empty(n_w)
     for lo, hi, state, lam_hist in window.chunks(size):
@@ -404,12 +407,11 @@ def _march_rows(
         for a in range(lo, hi, block):
             b = min(hi, a + block)
             S_all, response = _chunk_operators(solver, c, a - 1, b, bw, s_const, forces, Zg)
-            S_inv = S_all[1:]
-            resp = np.zeros((b - a + 1, n_w, N))  # row i: step a − 1 + i
-            resp[:, :, :n] = response
+            S_inv = S_all[1:]  # response row i: step a − 1 + i
             if blend:
-                resp_prev = blend * resp
+                resp_prev = blend * response
             C = _contact_rows(c, a, b, bw, rw, e, forces, N)
+            L = np.matmul(S_inv, C)  # λ = S_k⁻¹ C_k z: one product a step
             first = a
             while True:
                 for k in range(first, b):
@@ -418,17 +420,17 @@ def _march_rows(
                     h_coef.dot(X[j], out=h)
                     if blend:  # generalised-α: the previous contact forces are a known load
                         lam_hist[j].dot(resp_prev[i], out=tmp)
-                        qbar -= tmp
+                        qbar_n -= tmp
                         vehicle_prior.dot(lam_hist[j], out=ntmp)
                         vrows += ntmp
-                    C[i].dot(z, out=rhs)
                     lam = lam_hist[j + 1]
-                    S_inv[i].dot(rhs, out=lam)
+                    L[i].dot(z, out=lam)
                     if careful and (airborne or lam.min() < 0.0):
+                        C[i].dot(z, out=rhs)
                         lam[:], active = active_set_solve(S_inv[i], rhs, free, active)
                         airborne = not active.all()
-                    lam.dot(resp[i + 1], out=tmp)
-                    np.subtract(qbar, tmp, out=X[j + 1, 0])
+                    lam.dot(response[i + 1], out=tmp)
+                    np.subtract(qbar_n, tmp, out=X[j + 1, 0, :n])  # q₁ (the unit DOF stays 1)
                     update.dot(rows[3 * j : 3 * j + 4], out=X[j + 1, 1:])
                     step_done(k)
                 if careful or not unilateral:
