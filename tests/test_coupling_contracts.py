@@ -65,6 +65,22 @@ def test_dense_and_banded_solvers_agree_and_count_their_work(prep):
     assert (banded.name, banded.predicts_by_inverse) == ("banded", False)
 
 
+@pytest.mark.parametrize(("n", "kd"), [(1, 0), (2, 1), (9, 3), (120, 3), (80, 11)])
+def test_the_banded_inverse_is_the_solve_of_the_identity(n, kd):
+    """solvers.banded_inverse (row by row) against LAPACK's dpbtrs (column by column)."""
+    rng = np.random.default_rng(n + kd)
+    A = np.diag(np.full(n, 2.0 * kd + 1.0))
+    for k in range(1, kd + 1):
+        off = rng.random(n - k)
+        A += np.diag(off, k) + np.diag(off, -k)
+    factor, info = lapack.dpbtrf(solvers.to_banded_upper(sp.csc_matrix(A), kd), lower=0)
+    assert info == 0
+    reference = lapack.dpbtrs(factor, np.eye(n, order="F"), lower=0)[0]
+    inverse = solvers.banded_inverse(factor)
+    assert np.abs(inverse - reference).max() <= 1e-14 * np.abs(reference).max()
+    assert np.abs(inverse @ A - np.eye(n)).max() <= 1e-14
+
+
 def test_the_beam_chooses_its_solver_by_the_measured_rule(prep, monkeypatch):
     Khat = effective(prep.bridge)
     assert Khat.shape[0] <= solvers.DENSE_LIMIT
@@ -178,8 +194,15 @@ def test_banded_solves_are_counted_where_they_happen(monkeypatch):
     p = prepare(make_case(vehicles=TRUCK, solver={"dt": 4e-3}))
     result = march(p.system, "lagrange")
     assert result.stats["bridge_solver"] == "banded" and result.factorizations == 2
-    # the inverse, one gather solve per chunk, two solves a step, the vehicles' inverse
-    assert result.solves >= 2 * p.system.n_steps
+    # the inverse, one solve a step (K̂⁻¹Nᵀλ from the inverse's rows), the vehicles' inverse
+    assert p.system.n_steps < result.solves < 2 * p.system.n_steps
+    monkeypatch.setattr(solvers, "INVERSE_LIMIT", 0)
+    unheld = march(p.system, "lagrange")
+    # one gather solve per chunk, two solves a step, the vehicles' inverse
+    assert unheld.solves >= 2 * p.system.n_steps
+    np.testing.assert_allclose(
+        unheld.contact_force, result.contact_force, rtol=0, atol=1e-9 * result.contact_force.max()
+    )
 
 
 def test_a_method_registered_from_outside_runs_on_the_base_class(prep):

@@ -28,6 +28,7 @@ __all__ = [
     "BandedBridgeSolver",
     "DenseBridgeSolver",
     "DiagonalBridgeSolver",
+    "banded_inverse",
     "banded_or_dense",
     "deck_solver",
     "to_banded_upper",
@@ -55,6 +56,41 @@ def to_banded_upper(A: sp.spmatrix, half_bandwidth: int) -> np.ndarray:
     if (coo.col - coo.row > kd).any():
         raise ValueError("matrix is wider than the stated half-bandwidth")
     return ab
+
+
+def banded_inverse(factor: np.ndarray) -> np.ndarray:
+    """K̂⁻¹ (n, n) from the upper banded Cholesky factor U (LAPACK storage, K̂ = UᵀU).
+
+    The substitutions Uᵀ Y = I and U X = Y row by row, each row one small product over the
+    whole width of the right-hand sides: the same operations as ``dpbtrs(U, I)``, which
+    solves column after column (for a half-bandwidth of 3 its per-column overhead dominates:
+    2,000 DOFs 100 ms against 34 ms here, 4,000 DOFs 540 ms against 100 ms). The forward
+    pass skips the columns right of the diagonal, zero in U⁻ᵀ.
+    """
+    kd = factor.shape[0] - 1
+    n = factor.shape[1]
+    diagonal = factor[kd]
+    X = np.zeros((n, n))
+    row = np.empty(n)
+    for j in range(n):  # Uᵀ Y = I: Y[j] = (e_j − Σ_r U[j−r, j] Y[j−r]) / U[j, j]
+        r = min(kd, j)
+        if r:
+            out = row[: j + 1]
+            factor[kd - r : kd, j].dot(X[j - r : j, : j + 1], out=out)
+            np.negative(out, out=X[j, : j + 1])
+        X[j, j] += 1.0
+        X[j, : j + 1] /= diagonal[j]
+    # U X = Y: X[i] = (Y[i] − Σ_r U[i, i+r] X[i+r]) / U[i, i], U[i, i+r] = factor[kd−r, i+r]
+    upper = np.zeros((n, kd))
+    for q in range(1, kd + 1):
+        upper[: n - q, q - 1] = factor[kd - q, q:]
+    X[n - 1] /= diagonal[n - 1]
+    for i in range(n - 2, -1, -1):
+        r = min(kd, n - 1 - i)
+        upper[i, :r].dot(X[i + 1 : i + 1 + r], out=row)
+        X[i] -= row
+        X[i] /= diagonal[i]
+    return X
 
 
 class DenseBridgeSolver:
@@ -100,7 +136,8 @@ class BandedBridgeSolver:
         self._columns = np.zeros((self.n, 0), order="F")
         self._column_of = np.full(self.n, -1, dtype=np.intp)
         if hold_inverse and self.n <= INVERSE_LIMIT:  # K̂⁻¹ from the same factor
-            self.inverse = self.solve(np.eye(self.n, order="F"))
+            self.inverse = banded_inverse(factor)
+            self.solves += 1
 
     def inverse_block(self, dofs: np.ndarray) -> np.ndarray:
         """K̂⁻¹[dofs][:, dofs]: from the held inverse, else from K̂⁻¹'s columns at ``dofs``,

@@ -203,8 +203,11 @@ def _march_loop(
     bridge part from a banded solve for large bridges); the right-hand side of the contact
     system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is folded into
     its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
-    its bridge part by one more banded solve of N_kᵀλ); the new velocity and acceleration
-    from one (2 × 4) product over the contiguous rows [q₀, q̇₀, q̈₀, q₁].
+    its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a third of a banded
+    solve's time, or by one more banded solve of N_kᵀλ above ``INVERSE_LIMIT``); the new
+    velocity and acceleration from one (2 × 4) product over the contiguous rows
+    [q₀, q̇₀, q̈₀, q₁]. (A bridge with a held K̂_b⁻¹ and no banded factor marches in
+    :func:`_march_rows` instead, unless ``LagrangeMethod.kernel`` says "gathers".)
 
     With ``free`` (the wheels that may leave the road; None for bilateral contact) a step
     whose forces include a tension, or that starts with a wheel airborne, re-solves its small
@@ -244,6 +247,8 @@ def _march_loop(
         P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
         solve = solver.solve
         mZg = -Zg
+        held = solver.inverse  # K̂_b⁻¹ up to INVERSE_LIMIT DOFs, else None
+        response_b = np.empty(nb)
     size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
     for lo, hi, state, lam_hist in window.chunks(size):
         rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
@@ -288,8 +293,12 @@ def _march_loop(
                 if dense:
                     np.subtract(qbar, lam @ response[j], out=new[0])
                 else:
-                    load = np.bincount(d[j], weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
-                    np.subtract(qbar[:nb], solve(load), out=new[0, :nb])
+                    weights = (c.w[k] * lam[:, None]).ravel()
+                    if held is not None:  # K̂_b⁻¹ N_kᵀ λ from the rows of K̂_b⁻¹ at the DOFs
+                        weights.dot(held.take(d[j], axis=0), out=response_b)
+                    else:
+                        response_b = solve(np.bincount(d[j], weights=weights, minlength=nb))
+                    np.subtract(qbar[:nb], response_b, out=new[0, :nb])
                     np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
                 np.matmul(update, rows[3 * j : 3 * j + 4], out=new[1:])
                 step_done(k)
