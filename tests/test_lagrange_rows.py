@@ -94,13 +94,14 @@ def test_a_truck_and_a_moving_force_on_a_modal_bridge_agree_with_both_kernels():
     _same(gathers, rows)
 
 
-def test_the_row_kernel_streams_with_bounded_memory():
+@pytest.mark.parametrize("newmark", ["average-acceleration", "generalized-alpha"])
+def test_the_row_kernel_streams_with_bounded_memory(newmark):
     prep = prepare(
         make_case(
             bridge=DAMPED,
             vehicles=[{"model": "quarter-car", "speed": 30.0, "start": -2.0}],
             road=BUMP,
-            solver={"dt": 1e-3},
+            solver={"dt": 1e-3, "newmark": newmark},
         )
     )
     whole = march(prep.system, "lagrange")
@@ -114,11 +115,9 @@ def test_the_row_kernel_streams_with_bounded_memory():
     assert streamed.state is None and max(len(s) for _, s, _ in got) <= 51
     state = np.concatenate([s for _, s, _ in got])
     force = np.concatenate([f for _, _, f in got])
-    # the same steps, chunked or not (blocks cut elsewhere: products summed in other orders)
-    np.testing.assert_allclose(force, whole.contact_force, rtol=0, atol=1e-12 * force.max())
-    for j in range(3):
-        scale = np.abs(whole.state[:, j]).max()
-        np.testing.assert_allclose(state[:, j], whole.state[:, j], rtol=0, atol=1e-11 * scale)
+    # the same steps, bit for bit, chunked or not (the operators' blocks count from step 1)
+    np.testing.assert_array_equal(state, whole.state)
+    np.testing.assert_array_equal(force, whole.contact_force)
 
 
 def test_the_blas_pools_are_found_once_and_left_as_they_were():

@@ -249,6 +249,8 @@ def _march_loop(
         mZg = -Zg
         held = solver.inverse  # K̂_b⁻¹ up to INVERSE_LIMIT DOFs, else None
         response_b = np.empty(nb)
+        R_v = np.ascontiguousarray(R[nb:])  # the vehicles' rows (the bridge's are solved)
+        pred_v = pred[nb:]
     size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
     for lo, hi, state, lam_hist in window.chunks(size):
         rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
@@ -260,6 +262,8 @@ def _march_loop(
         d3 = np.concatenate([d, d + n, d + 2 * n], axis=1)  # q, q̇, q̈ at the wheels' DOFs
         const_k = np.repeat(const[None, :], hi - lo, axis=0)
         const_k[:, n:] += e[lo:hi]
+        if not dense:  # gravity acts on the vehicles' rows only (the bridge's are in fb)
+            const_k = np.ascontiguousarray(const_k[:, nb:])
         first = lo
         while True:
             for k in range(first, hi):
@@ -267,13 +271,14 @@ def _march_loop(
                 prev = state[j].reshape(-1)  # step k − 1
                 if dense:
                     np.matmul(R, prev, out=pred)
+                    pred += const_k[j]
                 else:
-                    np.matmul(R, state[j][:, nb:].ravel(), out=pred)
+                    R_v.dot(state[j][:, nb:].ravel(), out=pred_v)
+                    pred_v += const_k[j]
                     fb = P_cat @ state[j][:, :nb].ravel()
                     if blend:
                         fb -= blend * _nodal(c, k - 1, lam_hist[j], nb)
                     qbar[:nb] = solve(fb)
-                pred += const_k[j]
                 if blend:  # generalised-α: the previous contact forces are a known load
                     _previous_forces(pred, k, j, lam_hist[j], c, solver, response, prior)
                 gathered[:m4] = qbar[d[j]]
@@ -397,7 +402,8 @@ def _march_rows(
     if prior is not None:
         vehicle_prior = np.ascontiguousarray(prior[1][n - solver.n :])  # r (−G K̂_v⁻¹ Gᵀ)
     size = max(1, min(size, max(8, _CHUNK_ENTRIES // (2 * N * n_w))))
-    block = max(1, min(size, _BLOCK))
+    block = _BLOCK
+    block_start = stop = 0
     buffer = np.zeros((min(size, n_t - 1) + 1, 3, N))
     buffer[:, 0, n] = 1.0
     z = np.empty(2 * N + n_w)
@@ -413,18 +419,27 @@ def _march_rows(
         X[0, :, :n] = state[0]
         flat = X.reshape(m + 1, 3 * N)
         rows = X.reshape(-1, N)
-        for a in range(lo, hi, block):
-            b = min(hi, a + block)
-            S_all, response = _chunk_operators(solver, c, a - 1, b, bw, s_const, forces, Zg)
-            S_inv = S_all[1:]  # response row i: step a − 1 + i
-            if blend:
-                resp_prev = blend * response
-            C = _contact_rows(c, a, b, bw, rw, e, forces, N)
-            L = np.matmul(S_inv, C)  # λ = S_k⁻¹ C_k z: one product a step
+        a = lo
+        while a < hi:
+            # operators of the block of ``block`` steps holding step a, blocks counted from
+            # step 1 whatever the window's chunks (the same products for every step, bit for
+            # bit, however the march is chunked)
+            start = 1 + (a - 1) // block * block
+            if start != block_start:
+                block_start, stop = start, min(n_t, start + block)
+                S_all, response = _chunk_operators(
+                    solver, c, start - 1, stop, bw, s_const, forces, Zg
+                )
+                S_inv = S_all[1:]  # response row i: step start − 1 + i
+                if blend:
+                    resp_prev = blend * response
+                C = _contact_rows(c, start, stop, bw, rw, e, forces, N)
+                L = np.matmul(S_inv, C)  # λ = S_k⁻¹ C_k z: one product a step
+            b = min(hi, stop)
             first = a
             while True:
                 for k in range(first, b):
-                    j, i = k - lo, k - a
+                    j, i = k - lo, k - start
                     Rt.dot(flat[j], out=pred)  # ndarray.dot: a third of np.matmul's call cost
                     h_coef.dot(X[j], out=h)
                     if blend:  # generalised-α: the previous contact forces are a known load
@@ -454,6 +469,7 @@ def _march_rows(
                 first += int(tension[0])
                 careful = True
             careful = airborne
+            a = b
         state[1:] = X[1:, :, :n]
 
 
