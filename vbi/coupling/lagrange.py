@@ -16,9 +16,11 @@ one small dense system per step (n_wheels unknowns). A rigid contact has 1/D = 0
 constraint, λ its multiplier); a moving force's row is replaced by λ_i = P_i. Nothing is
 assembled or factored in the loop: ``factorizations`` is 2 (bridge and vehicles), whatever the
 number of steps. Because the wheels' positions are prescribed, the matrices of the small
-systems (and, for a dense K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
-in vectorised chunks before the loop reaches them; inside the loop each step is a handful of
-gathers and small products (``benchmarks/crossing.py``).
+systems (and, for a held K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
+in vectorised blocks before the loop reaches them. With a held K̂_b⁻¹ (dense and modal
+bridges, :func:`_march_rows`) a step is then six small products on contiguous arrays; a
+banded bridge (:func:`_march_loop`) adds one banded solve for its prediction
+(``benchmarks/crossing.py``).
 
 With a generalised-α scheme (:mod:`vbi.integrate`) the same algebra holds with the scheme's
 K̂ and predictor blocks, and the contact forces enter equilibrium blended,
