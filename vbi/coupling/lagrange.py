@@ -93,7 +93,7 @@ def _march_forces(
             step_done(k)
 
 
-def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
+def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg, work=None):
     """Contact operators of steps lo..hi-1, computed together outside the time loop.
 
     The wheel positions are prescribed, so the inverse of each step's small contact matrix
@@ -119,11 +119,15 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     response = None
     if solver.predicts_by_inverse:  # dense contact rows: two matrix products
         nb = inv.shape[0]
-        response = np.empty((m, n_w, nb + Zg.shape[0]))
-        rows = _scatter(c, lo, hi, w, nb).reshape(m * n_w, nb)
-        response[:, :, :nb] = (rows @ inv).reshape(m, n_w, nb)
+        get = work.get if work is not None else (lambda name, shape: np.empty(shape))
+        response = get("response", (m, n_w, nb + Zg.shape[0]))
+        rows = _scatter(c, lo, hi, w, nb, None if work is None else get("rows", (m, n_w, nb)))
+        bridge = get("bridge", (m, n_w, nb))
+        np.matmul(rows.reshape(m * n_w, nb), inv, out=bridge.reshape(m * n_w, nb))
+        response[:, :, :nb] = bridge
         response[:, :, nb:] = -Zg.T
-        at = np.matmul(_scatter(c, lo, hi, bw[lo:hi], nb), response[:, :, :nb].transpose(0, 2, 1))
+        rows = _scatter(c, lo, hi, bw[lo:hi], nb, None if work is None else rows)
+        at = np.matmul(rows, bridge.transpose(0, 2, 1))
         S = at + s_const
         force, keep, eye_force, _ = forces
         if force.any():
@@ -321,16 +325,37 @@ def _march_loop(
         careful = airborne  # the next chunk looks at every step only while a wheel flies
 
 
-def _scatter(c, lo: int, hi: int, weights: np.ndarray, nb: int) -> np.ndarray:
+class _Buffers:
+    """Arrays a march reuses from block to block (the row kernel's operators): allocating them
+    afresh for every block costs a page fault a 4 kB page on this kind of machine, since the
+    allocator hands the freed blocks back to the system (measured: ~150 µs of the ~500 µs of
+    a 64-step block's operators on the 40-element beam)."""
+
+    def __init__(self):
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple) -> np.ndarray:
+        """An uninitialised (shape) array, a leading slice of the one kept under ``name``."""
+        a = self._arrays.get(name)
+        if a is None or a.shape[1:] != tuple(shape[1:]) or a.shape[0] < shape[0]:
+            a = self._arrays[name] = np.empty(shape)
+        return a[: shape[0]]
+
+
+def _scatter(c, lo: int, hi: int, weights: np.ndarray, nb: int, out=None) -> np.ndarray:
     """Contact rows of steps lo..hi-1 as dense (m, n_w, nb): ``weights`` (m, n_w, width) summed
-    at the wheels' DOFs (one bincount)."""
+    at the wheels' DOFs (one bincount, or into ``out``)."""
     m, n_w = weights.shape[:2]
     base = (np.arange(m * n_w) * nb).reshape(m, n_w, 1)
-    flat = np.bincount((base + c.dofs[lo:hi]).ravel(), weights.ravel(), minlength=m * n_w * nb)
-    return flat.reshape(m, n_w, nb)
+    index = (base + c.dofs[lo:hi]).ravel()
+    if out is not None:
+        out.fill(0.0)
+        np.add.at(out.reshape(-1), index, weights.ravel())
+        return out
+    return np.bincount(index, weights.ravel(), minlength=m * n_w * nb).reshape(m, n_w, nb)
 
 
-def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int) -> np.ndarray:
+def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int, work=None) -> np.ndarray:
     """Dense contact rows C (m, n_w, 2N + n_w) of steps lo..hi-1 (see :func:`_march_rows`):
     the right-hand side of step k's contact system is C_k z with z = [q̄ (N), V (n_w), h (N)],
     q̄ and h on the augmented DOFs (the unit DOF n carries the road term e and the moving
@@ -341,7 +366,12 @@ def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int) -> np.ndarray:
     base = (np.arange(m * n_w) * Z).reshape(m, n_w, 1)
     index = np.concatenate([base + d, base + (N + n_w) + d], axis=2)
     weight = np.concatenate([bw[lo:hi], rw[lo:hi]], axis=2)
-    C = np.bincount(index.ravel(), weight.ravel(), minlength=m * n_w * Z).reshape(m, n_w, Z)
+    if work is None:
+        C = np.bincount(index.ravel(), weight.ravel(), minlength=m * n_w * Z).reshape(m, n_w, Z)
+    else:
+        C = work.get("contact rows", (m, n_w, Z))
+        C.fill(0.0)
+        np.add.at(C.reshape(-1), index.ravel(), weight.ravel())
     C[:, np.arange(n_w), N + np.arange(n_w)] += 1.0  # the vehicle rows V
     C[:, :, N - 1] += e[lo:hi]
     force, keep, _, load_force = forces
@@ -406,6 +436,7 @@ def _march_rows(
     size = max(1, min(size, max(8, _CHUNK_ENTRIES // (2 * N * n_w))))
     block = _BLOCK
     block_start = stop = 0
+    work = _Buffers()
     buffer = np.zeros((min(size, n_t - 1) + 1, 3, N))
     buffer[:, 0, n] = 1.0
     z = np.empty(2 * N + n_w)
@@ -430,13 +461,13 @@ def _march_rows(
             if start != block_start:
                 block_start, stop = start, min(n_t, start + block)
                 S_all, response = _chunk_operators(
-                    solver, c, start - 1, stop, bw, s_const, forces, Zg
+                    solver, c, start - 1, stop, bw, s_const, forces, Zg, work
                 )
                 S_inv = S_all[1:]  # response row i: step start − 1 + i
                 if blend:
-                    resp_prev = blend * response
-                C = _contact_rows(c, start, stop, bw, rw, e, forces, N)
-                L = np.matmul(S_inv, C)  # λ = S_k⁻¹ C_k z: one product a step
+                    resp_prev = np.multiply(blend, response, out=work.get("r", response.shape))
+                C = _contact_rows(c, start, stop, bw, rw, e, forces, N, work)
+                L = np.matmul(S_inv, C, out=work.get("L", C.shape))  # λ = (S_k⁻¹ C_k) z
             b = min(hi, stop)
             first = a
             while True:
