@@ -405,8 +405,8 @@ def _march_rows(
 
     The march runs on augmented rows [q, 1 | q̇, 0 | q̈, 0] (N = n + 1 DOFs: a constant unit DOF
     carries gravity, the road term and the moving forces' loads; Newmark keeps its velocity and
-    acceleration exactly 0) in a buffer of its own, copied into the window's chunk once per
-    chunk. Per step, with x̃ the previous row:
+    acceleration exactly 0) in a buffer of its own, one block long, copied into the window's
+    chunk once per block. Per step, with x̃ the previous row:
 
         [q̄, V] = R̃ x̃,   h = HG₀ · [q₀; q̇₀; q̈₀],   λ = (S_k⁻¹ C_k) [q̄, V, h],
         q₁ = q̄ − resp_kᵀ λ,   [q̇₁, q̈₁] = update · [q₀; q̇₀; q̈₀; q₁],
@@ -437,8 +437,10 @@ def _march_rows(
     block = _BLOCK
     block_start = stop = 0
     work = _Buffers()
-    buffer = np.zeros((min(size, n_t - 1) + 1, 3, N))
-    buffer[:, 0, n] = 1.0
+    X = np.zeros((block + 1, 3, N))  # the augmented rows of a block and the step before
+    X[:, 0, n] = 1.0
+    flat = X.reshape(block + 1, 3 * N)
+    rows = X.reshape(-1, N)
     z = np.empty(2 * N + n_w)
     qbar, vrows, h = z[:N], z[N : N + n_w], z[N + n_w :]
     pred = z[: N + n_w]
@@ -447,11 +449,6 @@ def _march_rows(
     ntmp = np.empty(n_w)
     rhs = np.empty(n_w)
     for lo, hi, state, lam_hist in window.chunks(size):
-        m = hi - lo
-        X = buffer[: m + 1]
-        X[0, :, :n] = state[0]
-        flat = X.reshape(m + 1, 3 * N)
-        rows = X.reshape(-1, N)
         a = lo
         while a < hi:
             # operators of the block of ``block`` steps holding step a, blocks counted from
@@ -469,12 +466,13 @@ def _march_rows(
                 C = _contact_rows(c, start, stop, bw, rw, e, forces, N, work)
                 L = np.matmul(S_inv, C, out=work.get("L", C.shape))  # λ = (S_k⁻¹ C_k) z
             b = min(hi, stop)
+            X[0, :, :n] = state[a - lo]  # step a − 1
             first = a
             while True:
                 for k in range(first, b):
-                    j, i = k - lo, k - start
-                    Rt.dot(flat[j], out=pred)  # ndarray.dot: a third of np.matmul's call cost
-                    h_coef.dot(X[j], out=h)
+                    j, i, x = k - lo, k - start, k - a  # window, operators, X rows
+                    Rt.dot(flat[x], out=pred)  # ndarray.dot: a third of np.matmul's call cost
+                    h_coef.dot(X[x], out=h)
                     if blend:  # generalised-α: the previous contact forces are a known load
                         lam_hist[j].dot(resp_prev[i], out=tmp)
                         qbar_n -= tmp
@@ -487,8 +485,8 @@ def _march_rows(
                         lam[:], active = active_set_solve(S_inv[i], rhs, free, active)
                         airborne = not active.all()
                     lam.dot(response[i + 1], out=tmp)
-                    np.subtract(qbar_n, tmp, out=X[j + 1, 0, :n])  # q₁ (the unit DOF stays 1)
-                    update.dot(rows[3 * j : 3 * j + 4], out=X[j + 1, 1:])
+                    np.subtract(qbar_n, tmp, out=X[x + 1, 0, :n])  # q₁ (the unit DOF stays 1)
+                    update.dot(rows[3 * x : 3 * x + 4], out=X[x + 1, 1:])
                     step_done(k)
                 if careful or not unilateral:
                     break
@@ -502,8 +500,8 @@ def _march_rows(
                 first += int(tension[0])
                 careful = True
             careful = airborne
+            state[a - lo + 1 : b - lo + 1] = X[1 : b - a + 1, :, :n]
             a = b
-        state[1:] = X[1:, :, :n]
 
 
 class LagrangeMethod(CouplingMethod):
