@@ -137,7 +137,7 @@ def moving_forces_of(vehicle: str) -> dict:
 
 _COLD = """
 import json, sys, time
-sys.path.insert(0, {here!r})
+sys.path[:0] = [{vbi_root!r}, {here!r}]  # the parent's vbi, whatever the working directory
 from crossing import case
 from vbi.coupling import march
 from vbi.simulate import prepare
@@ -153,7 +153,12 @@ print(json.dumps({{"cold": cold / system.n_steps, "warm": warm / system.n_steps}
 def cold_and_warm(processes: int = 3) -> tuple[float, float]:
     """Per step (s) of the first march in a fresh process and the best repeated march there;
     the process with the fastest first march of ``processes``."""
-    code = _COLD.format(here=os.path.dirname(os.path.abspath(__file__)))
+    import vbi
+
+    code = _COLD.format(
+        vbi_root=os.path.dirname(os.path.dirname(os.path.abspath(vbi.__file__))),
+        here=os.path.dirname(os.path.abspath(__file__)),
+    )
     best = None
     for _ in range(processes):
         out = subprocess.run(
