@@ -45,13 +45,16 @@ __all__ = ["LagrangeMethod"]
 #: _CHUNK_ENTRIES: at most that many floats of responses K̂⁻¹Bᵀ per chunk).
 _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
-#: Steps whose operators the row kernel builds together (:func:`_march_rows`): small enough
-#: that their temporaries (~0.5 MB on a 40-element beam) are mostly reused from the
-#: allocator's memory instead of being mapped and page-faulted again for every block, large
-#: enough that the per-block work is spread (measured on the 40-element crossing, warm, µs a
-#: step: 24 / 20 / 18 / 19 / 28 for 16 / 32 / 64 / 128 / 512 steps; 20 modes: 18 / 14 / 12.5
-#: / 12 / 15).
-_BLOCK = 64
+#: Floats of one array of a block's operators in the row kernel (:func:`_march_rows`): its
+#: blocks hold this many entries of contact rows (n_w (2N + n_w) a step; 64 steps on the
+#: 40-element beam, 208 on a 20-mode bridge, between 16 and 256). Small enough that the
+#: block's arrays stay in the allocator's (and the cache's) reused memory; large enough that
+#: the per-block work is spread (measured on the 40-element crossing, warm, µs a step:
+#: 24 / 20 / 18 / 19 / 28 for blocks of 16 / 32 / 64 / 128 / 512 steps; 20 modes: 18 / 14 /
+#: 12.5 / 12 / 15).
+_BLOCK_ENTRIES = 65_536
+#: Up to this many augmented DOFs the row kernel's one product also gives h (a modal bridge).
+_FOLD_H = 64
 
 
 def _march_forces(
@@ -423,18 +426,24 @@ def _march_rows(
     airborne = careful = False
     n = window.n
     N = n + 1
-    Rt = np.zeros((N + n_w, 3 * N))  # [q̄ (N); V (n_w)] from the augmented row
+    # [q̄ (N); V (n_w)] from the augmented row; for a small bridge (a modal one) also h (N),
+    # whose separate product costs more than its rows do
+    fold_h = N <= _FOLD_H
+    Rt = np.zeros((2 * N + n_w if fold_h else N + n_w, 3 * N))
     for j in range(3):
         Rt[:n, j * N : j * N + n] = R[:n, j * n : (j + 1) * n]
-        Rt[N:, j * N : j * N + n] = R[n:, j * n : (j + 1) * n]
+        Rt[N : N + n_w, j * N : j * N + n] = R[n:, j * n : (j + 1) * n]
     Rt[:n, n] = const[:n]
     Rt[n, n] = 1.0
-    Rt[N:, n] = const[n:]
+    Rt[N : N + n_w, n] = const[n:]
     h_coef = np.ascontiguousarray(HG[0])
+    if fold_h:
+        for j in range(3):
+            Rt[N + n_w + np.arange(n), j * N + np.arange(n)] = h_coef[j]
     if prior is not None:
         vehicle_prior = np.ascontiguousarray(prior[1][n - solver.n :])  # r (−G K̂_v⁻¹ Gᵀ)
     size = max(1, min(size, max(8, _CHUNK_ENTRIES // (2 * N * n_w))))
-    block = _BLOCK
+    block = max(16, min(256, _BLOCK_ENTRIES // (n_w * (2 * N + n_w))))
     block_start = stop = 0
     work = _Buffers()
     X = np.zeros((block + 1, 3, N))  # the augmented rows of a block and the step before
@@ -443,7 +452,7 @@ def _march_rows(
     rows = X.reshape(-1, N)
     z = np.empty(2 * N + n_w)
     qbar, vrows, h = z[:N], z[N : N + n_w], z[N + n_w :]
-    pred = z[: N + n_w]
+    pred = z if fold_h else z[: N + n_w]
     qbar_n = qbar[:n]
     tmp = np.empty(n)
     ntmp = np.empty(n_w)
@@ -472,7 +481,8 @@ def _march_rows(
                 for k in range(first, b):
                     j, i, x = k - lo, k - start, k - a  # window, operators, X rows
                     Rt.dot(flat[x], out=pred)  # ndarray.dot: a third of np.matmul's call cost
-                    h_coef.dot(X[x], out=h)
+                    if not fold_h:
+                        h_coef.dot(X[x], out=h)
                     if blend:  # generalised-α: the previous contact forces are a known load
                         lam_hist[j].dot(resp_prev[i], out=tmp)
                         qbar_n -= tmp
