@@ -404,7 +404,8 @@ def _march_rows(
     size=_CHUNK,
 ) -> None:
     """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): six small products a
-    step, every one a method call on contiguous arrays (no temporaries, no fancy indexing).
+    step (five on a small bridge, a modal one: h comes out of the first), every one a method
+    call on contiguous arrays (no temporaries, no fancy indexing).
 
     The march runs on augmented rows [q, 1 | q̇, 0 | q̈, 0] (N = n + 1 DOFs: a constant unit DOF
     carries gravity, the road term and the moving forces' loads; Newmark keeps its velocity and
