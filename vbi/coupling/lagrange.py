@@ -16,9 +16,11 @@ one small dense system per step (n_wheels unknowns). A rigid contact has 1/D = 0
 constraint, λ its multiplier); a moving force's row is replaced by λ_i = P_i. Nothing is
 assembled or factored in the loop: ``factorizations`` is 2 (bridge and vehicles), whatever the
 number of steps. Because the wheels' positions are prescribed, the matrices of the small
-systems (and, for a dense K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
-in vectorised chunks before the loop reaches them; inside the loop each step is a handful of
-gathers and small products (``benchmarks/crossing.py``).
+systems (and, for a held K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many steps are built together
+in vectorised blocks before the loop reaches them. With a held K̂_b⁻¹ (dense and modal
+bridges, :func:`_march_rows`) a step is then six small products on contiguous arrays; a
+banded bridge (:func:`_march_loop`) adds one banded solve for its prediction
+(``benchmarks/crossing.py``).
 
 With a generalised-α scheme (:mod:`vbi.integrate`) the same algebra holds with the scheme's
 K̂ and predictor blocks, and the contact forces enter equilibrium blended,
@@ -43,6 +45,16 @@ __all__ = ["LagrangeMethod"]
 #: _CHUNK_ENTRIES: at most that many floats of responses K̂⁻¹Bᵀ per chunk).
 _CHUNK = 512
 _CHUNK_ENTRIES = 4_000_000
+#: Floats of one array of a block's operators in the row kernel (:func:`_march_rows`): its
+#: blocks hold this many entries of contact rows (n_w (2N + n_w) a step; 64 steps on the
+#: 40-element beam, 208 on a 20-mode bridge, between 16 and 256). Small enough that the
+#: block's arrays stay in the allocator's (and the cache's) reused memory; large enough that
+#: the per-block work is spread (measured on the 40-element crossing, warm, µs a step:
+#: 24 / 20 / 18 / 19 / 28 for blocks of 16 / 32 / 64 / 128 / 512 steps; 20 modes: 18 / 14 /
+#: 12.5 / 12 / 15).
+_BLOCK_ENTRIES = 65_536
+#: Up to this many augmented DOFs the row kernel's one product also gives h (a modal bridge).
+_FOLD_H = 64
 
 
 def _march_forces(
@@ -84,7 +96,7 @@ def _march_forces(
             step_done(k)
 
 
-def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
+def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg, work=None):
     """Contact operators of steps lo..hi-1, computed together outside the time loop.
 
     The wheel positions are prescribed, so the inverse of each step's small contact matrix
@@ -92,7 +104,9 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     only between the wheels' DOFs: gathered from K̂_b⁻¹ where it is held, or from its columns
     at those DOFs where the solver offers them (``inverse_block``: a deck), else from one
     multi-right-hand-side banded solve per chunk. With a dense K̂_b⁻¹ the response of q to
-    unit contact forces, [K̂_b⁻¹ N_kᵀ; −K̂_v⁻¹ Gᵀ], is returned too (rows gathered from K̂_b⁻¹);
+    unit contact forces, [K̂_b⁻¹ N_kᵀ; −K̂_v⁻¹ Gᵀ], is returned too: the chunk's contact rows
+    as a dense (m n_w, nb) matrix times K̂_b⁻¹ (one matrix product: faster than gathering
+    K̂_b⁻¹'s rows, and the same for a modal bridge, whose rows are as wide as the bridge);
     the banded loop instead solves once more per step.
 
     Returns
@@ -106,16 +120,23 @@ def _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg):
     w = c.w[lo:hi]
     inv = solver.inverse  # symmetric (None for huge banded bridges)
     response = None
-    if solver.predicts_by_inverse:
+    if solver.predicts_by_inverse:  # dense contact rows: two matrix products
         nb = inv.shape[0]
-        response = np.empty((m, n_w, nb + Zg.shape[0]))
-        response[:, :, :nb] = np.matmul(w[:, :, None, :], inv[D].reshape(m, n_w, width, nb))[
-            :, :, 0
-        ]
+        get = work.get if work is not None else (lambda name, shape: np.empty(shape))
+        response = get("response", (m, n_w, nb + Zg.shape[0]))
+        rows = _scatter(c, lo, hi, w, nb, None if work is None else get("rows", (m, n_w, nb)))
+        bridge = get("bridge", (m, n_w, nb))
+        np.matmul(rows.reshape(m * n_w, nb), inv, out=bridge.reshape(m * n_w, nb))
+        response[:, :, :nb] = bridge
         response[:, :, nb:] = -Zg.T
-        at = np.take_along_axis(response[:, :, :nb], D[:, None, :], axis=2)  # (m, j, i k)
-        at = at.reshape(m, n_w, n_w, width).transpose(0, 2, 3, 1)  # (m, i, k, j) = Y_j[d_ik]
-    elif inv is not None or hasattr(solver, "inverse_block"):
+        rows = _scatter(c, lo, hi, bw[lo:hi], nb, None if work is None else rows)
+        at = np.matmul(rows, bridge.transpose(0, 2, 1))
+        S = at + s_const
+        force, keep, eye_force, _ = forces
+        if force.any():
+            S = S * keep + eye_force
+        return np.linalg.inv(S), response
+    if inv is not None or hasattr(solver, "inverse_block"):
         # K̂⁻¹ between the DOFs the chunk's wheels touch: held, or its columns there
         touched, local = np.unique(D, return_inverse=True)
         if inv is not None:
@@ -191,8 +212,11 @@ def _march_loop(
     bridge part from a banded solve for large bridges); the right-hand side of the contact
     system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is folded into
     its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
-    its bridge part by one more banded solve of N_kᵀλ); the new velocity and acceleration
-    from one (2 × 4) product over the contiguous rows [q₀, q̇₀, q̈₀, q₁].
+    its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a third of a banded
+    solve's time, or by one more banded solve of N_kᵀλ above ``INVERSE_LIMIT``); the new
+    velocity and acceleration from one (2 × 4) product over the contiguous rows
+    [q₀, q̇₀, q̈₀, q₁]. (A bridge with a held K̂_b⁻¹ and no banded factor marches in
+    :func:`_march_rows` instead, unless ``LagrangeMethod.kernel`` says "gathers".)
 
     With ``free`` (the wheels that may leave the road; None for bilateral contact) a step
     whose forces include a tension, or that starts with a wheel airborne, re-solves its small
@@ -232,6 +256,10 @@ def _march_loop(
         P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
         solve = solver.solve
         mZg = -Zg
+        held = solver.inverse  # K̂_b⁻¹ up to INVERSE_LIMIT DOFs, else None
+        response_b = np.empty(nb)
+        R_v = np.ascontiguousarray(R[nb:])  # the vehicles' rows (the bridge's are solved)
+        pred_v = pred[nb:]
     size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
     for lo, hi, state, lam_hist in window.chunks(size):
         rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
@@ -243,6 +271,8 @@ def _march_loop(
         d3 = np.concatenate([d, d + n, d + 2 * n], axis=1)  # q, q̇, q̈ at the wheels' DOFs
         const_k = np.repeat(const[None, :], hi - lo, axis=0)
         const_k[:, n:] += e[lo:hi]
+        if not dense:  # gravity acts on the vehicles' rows only (the bridge's are in fb)
+            const_k = np.ascontiguousarray(const_k[:, nb:])
         first = lo
         while True:
             for k in range(first, hi):
@@ -250,13 +280,14 @@ def _march_loop(
                 prev = state[j].reshape(-1)  # step k − 1
                 if dense:
                     np.matmul(R, prev, out=pred)
+                    pred += const_k[j]
                 else:
-                    np.matmul(R, state[j][:, nb:].ravel(), out=pred)
+                    R_v.dot(state[j][:, nb:].ravel(), out=pred_v)
+                    pred_v += const_k[j]
                     fb = P_cat @ state[j][:, :nb].ravel()
                     if blend:
                         fb -= blend * _nodal(c, k - 1, lam_hist[j], nb)
                     qbar[:nb] = solve(fb)
-                pred += const_k[j]
                 if blend:  # generalised-α: the previous contact forces are a known load
                     _previous_forces(pred, k, j, lam_hist[j], c, solver, response, prior)
                 gathered[:m4] = qbar[d[j]]
@@ -276,8 +307,12 @@ def _march_loop(
                 if dense:
                     np.subtract(qbar, lam @ response[j], out=new[0])
                 else:
-                    load = np.bincount(d[j], weights=(c.w[k] * lam[:, None]).ravel(), minlength=nb)
-                    np.subtract(qbar[:nb], solve(load), out=new[0, :nb])
+                    weights = (c.w[k] * lam[:, None]).ravel()
+                    if held is not None:  # K̂_b⁻¹ N_kᵀ λ from the rows of K̂_b⁻¹ at the DOFs
+                        weights.dot(held.take(d[j], axis=0), out=response_b)
+                    else:
+                        response_b = solve(np.bincount(d[j], weights=weights, minlength=nb))
+                    np.subtract(qbar[:nb], response_b, out=new[0, :nb])
                     np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
                 np.matmul(update, rows[3 * j : 3 * j + 4], out=new[1:])
                 step_done(k)
@@ -293,6 +328,193 @@ def _march_loop(
         careful = airborne  # the next chunk looks at every step only while a wheel flies
 
 
+class _Buffers:
+    """Arrays a march reuses from block to block (the row kernel's operators): allocating them
+    afresh for every block costs a page fault a 4 kB page on this kind of machine, since the
+    allocator hands the freed blocks back to the system (measured: ~150 µs of the ~500 µs of
+    a 64-step block's operators on the 40-element beam)."""
+
+    def __init__(self):
+        self._arrays: dict[str, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple) -> np.ndarray:
+        """An uninitialised (shape) array, a leading slice of the one kept under ``name``."""
+        a = self._arrays.get(name)
+        if a is None or a.shape[1:] != tuple(shape[1:]) or a.shape[0] < shape[0]:
+            a = self._arrays[name] = np.empty(shape)
+        return a[: shape[0]]
+
+
+def _scatter(c, lo: int, hi: int, weights: np.ndarray, nb: int, out=None) -> np.ndarray:
+    """Contact rows of steps lo..hi-1 as dense (m, n_w, nb): ``weights`` (m, n_w, width) summed
+    at the wheels' DOFs (one bincount, or into ``out``)."""
+    m, n_w = weights.shape[:2]
+    base = (np.arange(m * n_w) * nb).reshape(m, n_w, 1)
+    index = (base + c.dofs[lo:hi]).ravel()
+    if out is not None:
+        out.fill(0.0)
+        np.add.at(out.reshape(-1), index, weights.ravel())
+        return out
+    return np.bincount(index, weights.ravel(), minlength=m * n_w * nb).reshape(m, n_w, nb)
+
+
+def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int, work=None) -> np.ndarray:
+    """Dense contact rows C (m, n_w, 2N + n_w) of steps lo..hi-1 (see :func:`_march_rows`):
+    the right-hand side of step k's contact system is C_k z with z = [q̄ (N), V (n_w), h (N)],
+    q̄ and h on the augmented DOFs (the unit DOF n carries the road term e and the moving
+    forces' loads)."""
+    m, n_w = bw[lo:hi].shape[:2]
+    Z = 2 * N + n_w
+    d = c.dofs[lo:hi]
+    base = (np.arange(m * n_w) * Z).reshape(m, n_w, 1)
+    index = np.concatenate([base + d, base + (N + n_w) + d], axis=2)
+    weight = np.concatenate([bw[lo:hi], rw[lo:hi]], axis=2)
+    if work is None:
+        C = np.bincount(index.ravel(), weight.ravel(), minlength=m * n_w * Z).reshape(m, n_w, Z)
+    else:
+        C = work.get("contact rows", (m, n_w, Z))
+        C.fill(0.0)
+        np.add.at(C.reshape(-1), index.ravel(), weight.ravel())
+    C[:, np.arange(n_w), N + np.arange(n_w)] += 1.0  # the vehicle rows V
+    C[:, :, N - 1] += e[lo:hi]
+    force, keep, _, load_force = forces
+    if force.any():  # a moving force's row reads λ_i = P_i
+        C *= keep[None]
+        C[:, :, N - 1] += load_force
+    return C
+
+
+def _march_rows(
+    window,
+    c,
+    solver,
+    R,
+    const,
+    e,
+    HG,
+    update,
+    bw,
+    rw,
+    s_const,
+    Zg,
+    forces,
+    step_done,
+    free=None,
+    prior=None,
+    size=_CHUNK,
+) -> None:
+    """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): six small products a
+    step (five on a small bridge, a modal one: h comes out of the first), every one a method
+    call on contiguous arrays (no temporaries, no fancy indexing).
+
+    The march runs on augmented rows [q, 1 | q̇, 0 | q̈, 0] (N = n + 1 DOFs: a constant unit DOF
+    carries gravity, the road term and the moving forces' loads; Newmark keeps its velocity and
+    acceleration exactly 0) in a buffer of its own, one block long, copied into the window's
+    chunk once per block. Per step, with x̃ the previous row:
+
+        [q̄, V] = R̃ x̃,   h = HG₀ · [q₀; q̇₀; q̈₀],   λ = (S_k⁻¹ C_k) [q̄, V, h],
+        q₁ = q̄ − resp_kᵀ λ,   [q̇₁, q̈₁] = update · [q₀; q̇₀; q̈₀; q₁],
+
+    the algebra of :func:`_march_loop` with its gathers at the wheels' DOFs replaced by the dense
+    contact rows C_k of the chunk (:func:`_contact_rows`). Generalised-α adds the previous
+    step's forces to q̄ and V before λ (two more products); unilateral contact is handled as in
+    :func:`_march_loop`.
+    """
+    blend = prior[0] if prior is not None else 0.0
+    n_t, n_w = c.w.shape[:2]
+    unilateral = free is not None and bool(free.any())
+    active = np.ones(n_w, dtype=bool)
+    airborne = careful = False
+    n = window.n
+    N = n + 1
+    # [q̄ (N); V (n_w)] from the augmented row; for a small bridge (a modal one) also h (N),
+    # whose separate product costs more than its rows do
+    fold_h = N <= _FOLD_H
+    Rt = np.zeros((2 * N + n_w if fold_h else N + n_w, 3 * N))
+    for j in range(3):
+        Rt[:n, j * N : j * N + n] = R[:n, j * n : (j + 1) * n]
+        Rt[N : N + n_w, j * N : j * N + n] = R[n:, j * n : (j + 1) * n]
+    Rt[:n, n] = const[:n]
+    Rt[n, n] = 1.0
+    Rt[N : N + n_w, n] = const[n:]
+    h_coef = np.ascontiguousarray(HG[0])
+    if fold_h:
+        for j in range(3):
+            Rt[N + n_w + np.arange(n), j * N + np.arange(n)] = h_coef[j]
+    if prior is not None:
+        vehicle_prior = np.ascontiguousarray(prior[1][n - solver.n :])  # r (−G K̂_v⁻¹ Gᵀ)
+    size = max(1, min(size, max(8, _CHUNK_ENTRIES // (2 * N * n_w))))
+    block = max(16, min(256, _BLOCK_ENTRIES // (n_w * (2 * N + n_w))))
+    block_start = stop = 0
+    work = _Buffers()
+    X = np.zeros((block + 1, 3, N))  # the augmented rows of a block and the step before
+    X[:, 0, n] = 1.0
+    flat = X.reshape(block + 1, 3 * N)
+    rows = X.reshape(-1, N)
+    z = np.empty(2 * N + n_w)
+    qbar, vrows, h = z[:N], z[N : N + n_w], z[N + n_w :]
+    pred = z if fold_h else z[: N + n_w]
+    qbar_n = qbar[:n]
+    tmp = np.empty(n)
+    ntmp = np.empty(n_w)
+    rhs = np.empty(n_w)
+    for lo, hi, state, lam_hist in window.chunks(size):
+        a = lo
+        while a < hi:
+            # operators of the block of ``block`` steps holding step a, blocks counted from
+            # step 1 whatever the window's chunks (the same products for every step, bit for
+            # bit, however the march is chunked)
+            start = 1 + (a - 1) // block * block
+            if start != block_start:
+                block_start, stop = start, min(n_t, start + block)
+                S_all, response = _chunk_operators(
+                    solver, c, start - 1, stop, bw, s_const, forces, Zg, work
+                )
+                S_inv = S_all[1:]  # response row i: step start − 1 + i
+                if blend:
+                    resp_prev = np.multiply(blend, response, out=work.get("r", response.shape))
+                C = _contact_rows(c, start, stop, bw, rw, e, forces, N, work)
+                L = np.matmul(S_inv, C, out=work.get("L", C.shape))  # λ = (S_k⁻¹ C_k) z
+            b = min(hi, stop)
+            X[0, :, :n] = state[a - lo]  # step a − 1
+            first = a
+            while True:
+                for k in range(first, b):
+                    j, i, x = k - lo, k - start, k - a  # window, operators, X rows
+                    Rt.dot(flat[x], out=pred)  # ndarray.dot: a third of np.matmul's call cost
+                    if not fold_h:
+                        h_coef.dot(X[x], out=h)
+                    if blend:  # generalised-α: the previous contact forces are a known load
+                        lam_hist[j].dot(resp_prev[i], out=tmp)
+                        qbar_n -= tmp
+                        vehicle_prior.dot(lam_hist[j], out=ntmp)
+                        vrows += ntmp
+                    lam = lam_hist[j + 1]
+                    L[i].dot(z, out=lam)
+                    if careful and (airborne or lam.min() < 0.0):
+                        C[i].dot(z, out=rhs)
+                        lam[:], active = active_set_solve(S_inv[i], rhs, free, active)
+                        airborne = not active.all()
+                    lam.dot(response[i + 1], out=tmp)
+                    np.subtract(qbar_n, tmp, out=X[x + 1, 0, :n])  # q₁ (the unit DOF stays 1)
+                    update.dot(rows[3 * x : 3 * x + 4], out=X[x + 1, 1:])
+                    step_done(k)
+                if careful or not unilateral:
+                    break
+                # as in _march_loop: from the block's first tension on, march it again with
+                # the active set at every step
+                tension = np.flatnonzero(
+                    lam_hist[first - lo + 1 : b - lo + 1, free].min(axis=1) < 0
+                )
+                if not len(tension):
+                    break
+                first += int(tension[0])
+                careful = True
+            careful = airborne
+            state[a - lo + 1 : b - lo + 1] = X[1 : b - a + 1, :, :n]
+            a = b
+
+
 class LagrangeMethod(CouplingMethod):
     """Lagrange-multiplier coupling (the default): factor once, a small system per step.
 
@@ -305,6 +527,9 @@ class LagrangeMethod(CouplingMethod):
     name = "lagrange"
     options = (CONTACT_OPTION,)
     streams = True
+    #: The time loop of a bridge with a held K̂_b⁻¹: "rows" (:func:`_march_rows`, a few
+    #: products per step) or "gathers" (:func:`_march_loop`, the right-hand side formed).
+    kernel = "rows"
 
     def march(self) -> None:
         system = self.system
@@ -332,6 +557,32 @@ class LagrangeMethod(CouplingMethod):
         e = system.road_term()
         bw = c.w + (ops.rho[None, :] * c.velocity)[:, :, None] * c.dw  # (n_t, n_w, width)
         rw = ops.rho[None, :, None] * c.w
+        free = (
+            (system.kind != CoupledSystem.FORCE) if self.opts["contact"] == "unilateral" else None
+        )
+        prior = (ops.blend, ops.prior) if ops.blend else None
+        forces = (ops.force, ops.keep, ops.eye_force, ops.load_force)
+        if solver.predicts_by_inverse and self.kernel == "rows":
+            _march_rows(
+                window,
+                c,
+                solver,
+                ops.R,
+                ops.const,
+                e,
+                ops.HG,
+                ops.effective.update,
+                bw,
+                rw,
+                ops.s_const,
+                ops.Zg,
+                forces,
+                self.step_done,
+                free=free,
+                prior=prior,
+                size=self.chunk,
+            )
+            return
         _march_loop(
             window,
             c,
