@@ -416,14 +416,18 @@ class _RoadsPath:
         rows = g.rows(lo, hi)
         e = np.stack([r[lo:hi] for r in self.roads], axis=1)  # (m, B, n_w), equal lengths
         step = g.step
+        prev = cur  # each step reads the row before it and writes its own row of the buffer
         for k in range(lo, hi):
             j = k - lo
             if k > 0:
-                step(cur, lam, *(a[j] for a in rows), e[j])
-            elif g.blend:  # generalised-α: step 0 only records its loads
-                g.start(lam, rows[2][0])
-            buf_q[j] = cur
+                step(prev, lam, *(a[j] for a in rows), e[j], out=buf_q[j])
+            else:
+                if g.blend:  # generalised-α: step 0 only records its loads
+                    g.start(lam, rows[2][0])
+                buf_q[j] = cur
+            prev = buf_q[j]
             buf_f[j] = lam
+        cur[:] = prev  # the state the next chunk starts from
 
 
 def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:

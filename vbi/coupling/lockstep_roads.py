@@ -161,9 +161,11 @@ class RoadGroup:
         """Generalised-α: the loads of the initial contact forces (no advance)."""
         np.matmul(lam, C, out=self.last)
 
-    def step(self, cur, lam, A, RNT, C, SinvT, Sinv, e) -> None:
-        """Advance ``cur`` (B, 3, n) and ``lam`` (B, n_w) in place by one step (the operators
-        of :meth:`rows` at this step; ``e`` (B, n_w) the road terms)."""
+    def step(self, cur, lam, A, RNT, C, SinvT, Sinv, e, out=None) -> None:
+        """Advance ``cur`` (B, 3, n) and ``lam`` (B, n_w) by one step (the operators of
+        :meth:`rows` at this step; ``e`` (B, n_w) the road terms): the new state goes to
+        ``out`` (default: ``cur``, in place), ``lam`` is updated in place."""
+        out = cur if out is None else out
         nb, nv = self.nb, self.nv
         dense = self.db is None
         if dense:  # the predictor load g; q̄_b = K̂⁻¹ g is never formed
@@ -201,15 +203,16 @@ class RoadGroup:
                     )
                     self.airborne[b] = not self.active[b].all()
         np.matmul(lam, C, out=self.last)  # Nᵀλ (dense) or K̂⁻¹Nᵀλ
+        q1, qd1, qdd1 = out[:, 0], out[:, 1], out[:, 2]  # (cur read in full above)
         if dense:  # q₁ = K̂⁻¹ (g − Nᵀλ): the one product with K̂⁻¹ of the step
-            np.matmul(xb - self.last, self.inverse, out=q[:, :nb])
+            np.matmul(xb - self.last, self.inverse, out=q1[:, :nb])
         else:
-            np.subtract(xb, self.last, out=q[:, :nb])
-        np.add(xv[:, :nv], lam @ self.ZgT, out=q[:, nb:])
-        np.multiply(q, self.a1, out=qd)
-        qd += hd
-        np.multiply(q, self.a0, out=qdd)
-        qdd += hdd
+            np.subtract(xb, self.last, out=q1[:, :nb])
+        np.add(xv[:, :nv], lam @ self.ZgT, out=q1[:, nb:])
+        np.multiply(q1, self.a1, out=qd1)
+        qd1 += hd
+        np.multiply(q1, self.a0, out=qdd1)
+        qdd1 += hdd
 
 
 class _DiagonalSolver:
