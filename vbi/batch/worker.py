@@ -33,7 +33,7 @@ MAX_GROUP = 32
 
 #: Most runs marched in one lockstep group of runs that differ in their road only (they
 #: share every per-step operator: the cost per run and step is a share of a few products).
-MAX_ROAD_GROUP = 256
+MAX_ROAD_GROUP = 128
 
 
 @dataclass(frozen=True)
