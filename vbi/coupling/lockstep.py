@@ -65,8 +65,9 @@ _PATH = ["einsum_path", (0, 1), (0, 1)]
 ChunkSink = Callable[[int, np.ndarray, np.ndarray], None]
 
 
-def system_fingerprint(system: CoupledSystem) -> str:
-    """A digest of everything but the contact history: equal digests can march in lockstep."""
+def _bridge_digest(system: CoupledSystem):
+    """A running digest of the time step, the Newmark scheme, the bridge's solver strategy
+    and its matrices (what every run of a lockstep group shares)."""
     h = hashlib.blake2b(digest_size=16)
     nm = system.newmark
     h.update(np.array([nm.dt, nm.gamma, nm.beta], float).tobytes())
@@ -80,6 +81,13 @@ def system_fingerprint(system: CoupledSystem) -> str:
         for part in (m.indptr, m.indices, m.data):
             h.update(np.ascontiguousarray(part).tobytes())
         h.update(b"|")
+    return h
+
+
+def system_fingerprint(system: CoupledSystem) -> str:
+    """A digest of everything but the contact history: equal digests can march in lockstep
+    with one set of vehicle blocks."""
+    h = _bridge_digest(system)
     for a in (
         system.Mv,
         system.Cv,
@@ -100,17 +108,7 @@ def shape_fingerprint(system: CoupledSystem) -> str:
     """A digest of the bridge, the time step and the shapes of the vehicle blocks: systems
     with equal digests march in lockstep, each with its own vehicles (traffic events of the
     same classes of truck) if their :func:`system_fingerprint` differ."""
-    h = hashlib.blake2b(digest_size=16)
-    nm = system.newmark
-    h.update(np.array([nm.dt, nm.gamma, nm.beta, nm.alpha_m, nm.alpha_f], float).tobytes())
-    solver = system.effective_solver
-    h.update(getattr(solver, "__qualname__", type(solver).__qualname__).encode())
-    for m in (system.Mb, system.Cb, system.Kb):
-        m = m.tocsc()
-        m.sort_indices()
-        for part in (m.indptr, m.indices, m.data):
-            h.update(np.ascontiguousarray(part).tobytes())
-        h.update(b"|")
+    h = _bridge_digest(system)
     h.update(str((system.nv, system.n_wheels, system.contact.width)).encode())
     h.update(np.ascontiguousarray(system.kind).tobytes())
     return h.hexdigest()
