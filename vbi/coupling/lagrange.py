@@ -458,7 +458,13 @@ def _march_rows(
     tmp = np.empty(n)
     ntmp = np.empty(n_w)
     rhs = np.empty(n_w)
+    # the views of X each step reads and writes, made once (a view costs a step ~0.2 µs)
+    x_rows = [flat[x] for x in range(block)]
+    x_q = [X[x + 1, 0, :n] for x in range(block)]
+    x_update = [rows[3 * x : 3 * x + 4] for x in range(block)]
+    x_rates = [X[x + 1, 1:] for x in range(block)]
     for lo, hi, state, lam_hist in window.chunks(size):
+        lam_rows = list(lam_hist)
         a = lo
         while a < hi:
             # operators of the block of ``block`` steps holding step a, blocks counted from
@@ -475,30 +481,32 @@ def _march_rows(
                     resp_prev = np.multiply(blend, response, out=work.get("r", response.shape))
                 C = _contact_rows(c, start, stop, bw, rw, e, forces, N, work)
                 L = np.matmul(S_inv, C, out=work.get("L", C.shape))  # λ = (S_k⁻¹ C_k) z
+                L_rows, responses = list(L), list(response[1:])
             b = min(hi, stop)
             X[0, :, :n] = state[a - lo]  # step a − 1
             first = a
             while True:
                 for k in range(first, b):
                     j, i, x = k - lo, k - start, k - a  # window, operators, X rows
-                    Rt.dot(flat[x], out=pred)  # ndarray.dot: a third of np.matmul's call cost
+                    Rt.dot(x_rows[x], out=pred)  # ndarray.dot: a third of np.matmul's call cost
                     if not fold_h:
                         h_coef.dot(X[x], out=h)
                     if blend:  # generalised-α: the previous contact forces are a known load
-                        lam_hist[j].dot(resp_prev[i], out=tmp)
+                        lam_rows[j].dot(resp_prev[i], out=tmp)
                         qbar_n -= tmp
-                        vehicle_prior.dot(lam_hist[j], out=ntmp)
+                        vehicle_prior.dot(lam_rows[j], out=ntmp)
                         vrows += ntmp
-                    lam = lam_hist[j + 1]
-                    L[i].dot(z, out=lam)
+                    lam = lam_rows[j + 1]
+                    L_rows[i].dot(z, out=lam)
                     if careful and (airborne or lam.min() < 0.0):
                         C[i].dot(z, out=rhs)
                         lam[:], active = active_set_solve(S_inv[i], rhs, free, active)
                         airborne = not active.all()
-                    lam.dot(response[i + 1], out=tmp)
-                    np.subtract(qbar_n, tmp, out=X[x + 1, 0, :n])  # q₁ (the unit DOF stays 1)
-                    update.dot(rows[3 * x : 3 * x + 4], out=X[x + 1, 1:])
-                    step_done(k)
+                    lam.dot(responses[i], out=tmp)
+                    np.subtract(qbar_n, tmp, out=x_q[x])  # q₁ (the unit DOF stays 1)
+                    update.dot(x_update[x], out=x_rates[x])
+                    if step_done is not None:
+                        step_done(k)
                 if careful or not unilateral:
                     break
                 # as in _march_loop: from the block's first tension on, march it again with
@@ -577,7 +585,7 @@ class LagrangeMethod(CouplingMethod):
                 ops.s_const,
                 ops.Zg,
                 forces,
-                self.step_done,
+                self.step_done if self.progress is not None else None,
                 free=free,
                 prior=prior,
                 size=self.chunk,
