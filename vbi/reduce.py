@@ -367,13 +367,12 @@ class Reducer:
 
         Rows past a run's own length (padding of a lockstep group) are ignored.
         """
+        # each run's steps in this chunk (k <= 0: the run ended before it)
+        steps = [min(len(p.contact.t), lo + len(states)) - lo for p in self.preps]
         cohorts: dict[tuple, list[int]] = {}
-        for b, p in enumerate(self.preps):
-            n_t = len(p.contact.t)
-            k = min(n_t, lo + len(states)) - lo
-            if k <= 0:
-                continue
-            cohorts.setdefault((id(self.tables[b]), k), []).append(b)
+        for b, k in enumerate(steps):
+            if k > 0:
+                cohorts.setdefault((id(self.tables[b]), k), []).append(b)
         for (_, k), runs in cohorts.items():
             if len(runs) > 1 and k <= _BLOCK:  # runs sharing their tables: one product
                 self._fields_together(runs, lo, states[:k], forces[:k])
@@ -382,11 +381,10 @@ class Reducer:
                 for s0 in range(0, k, _BLOCK):  # blocks bound the copies of a solo march
                     s1 = min(k, s0 + _BLOCK)
                     self._fields(b, lo + s0, states[s0:s1, b], forces[s0:s1, b])
-        for b, p in enumerate(self.preps):
-            n_t = len(p.contact.t)
-            k = min(n_t, lo + len(states)) - lo
+        for b, (p, k) in enumerate(zip(self.preps, steps, strict=True)):
             if k <= 0:
                 continue
+            n_t = len(p.contact.t)
             whole = lo == 0 and k == n_t  # the whole run at once: keep views, copy nothing
             if whole:
                 self.force[b] = forces[:, b]

@@ -79,10 +79,13 @@ class StudyReport:
         )
 
 
-def _group_key(data: dict) -> str:
-    """Equal for runs that may march in lockstep (the worker checks the built systems)."""
+def _group_key(data: dict, motions: bool = False) -> str:
+    """Equal for runs that may march in lockstep (the worker checks the built systems); with
+    ``motions``, equal only for runs that differ in their road alone (one wheel geometry: the
+    worker marches them with shared per-step operators, :mod:`vbi.coupling.lockstep_roads`).
+    """
     rest = {k: v for k, v in data.items() if k not in ("name", "description", "road")}
-    if isinstance(rest.get("vehicles"), list):
+    if not motions and isinstance(rest.get("vehicles"), list):
         rest["vehicles"] = [
             {k: v for k, v in veh.items() if k not in _FREE_VEHICLE_KEYS}
             if isinstance(veh, dict)
@@ -133,16 +136,6 @@ def _chunks(study, store: StudyStore, pending: list[int], size: int, road_size: 
 _MIN_ROAD_GROUP = 4
 
 
-def _road_key(data: dict) -> str:
-    """Equal for runs that differ in their road only (one wheel geometry: the worker marches
-    them with shared per-step operators, :mod:`vbi.coupling.lockstep_roads`)."""
-    return json.dumps(
-        {k: v for k, v in data.items() if k not in ("name", "description", "road")},
-        sort_keys=True,
-        default=str,
-    )
-
-
 def _batches(study: Study, store: StudyStore, pending: list[int], size: int, road_size: int):
     """Tasks grouped for lockstep, sorted by speed within a group, cut into batches; and
     the runs whose case could not even be expanded (failed outcomes).
@@ -169,7 +162,7 @@ def _batches(study: Study, store: StudyStore, pending: list[int], size: int, roa
         if road_size > size:
             same: dict[str, list[RunTask]] = {}
             for t in tasks:
-                same.setdefault(_road_key(t.case), []).append(t)
+                same.setdefault(_group_key(t.case, motions=True), []).append(t)
             tasks = []
             for members in same.values():
                 if len(members) < _MIN_ROAD_GROUP:

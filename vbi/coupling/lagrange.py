@@ -320,12 +320,18 @@ def _march_loop(
                 break
             # the chunk was marched without looking at the signs: from its first tension on,
             # march it again step by step with the active set (rare: a wheel took off)
-            tension = np.flatnonzero(lam_hist[first - lo + 1 :, free].min(axis=1) < 0.0)
-            if not len(tension):
+            tension = _first_tension(lam_hist[first - lo + 1 :], free)
+            if tension is None:
                 break
-            first += int(tension[0])
+            first += tension
             careful = True
         careful = airborne  # the next chunk looks at every step only while a wheel flies
+
+
+def _first_tension(forces: np.ndarray, free: np.ndarray) -> int | None:
+    """The first row of ``forces`` (steps × wheels) with a free wheel in tension, or None."""
+    tension = np.flatnonzero(forces[:, free].min(axis=1) < 0.0)
+    return int(tension[0]) if len(tension) else None
 
 
 class _Buffers:
@@ -511,12 +517,10 @@ def _march_rows(
                     break
                 # as in _march_loop: from the block's first tension on, march it again with
                 # the active set at every step
-                tension = np.flatnonzero(
-                    lam_hist[first - lo + 1 : b - lo + 1, free].min(axis=1) < 0
-                )
-                if not len(tension):
+                tension = _first_tension(lam_hist[first - lo + 1 : b - lo + 1], free)
+                if tension is None:
                     break
-                first += int(tension[0])
+                first += tension
                 careful = True
             careful = airborne
             state[a - lo + 1 : b - lo + 1] = X[1 : b - a + 1, :, :n]

@@ -124,7 +124,7 @@ class _Shared:
     products over many runs at once: the bridge's shared, the vehicles' shared too when every
     run has the same vehicles, else one block per run (a leading run axis)."""
 
-    def __init__(self, systems: Sequence[CoupledSystem]):
+    def __init__(self, systems: Sequence[CoupledSystem], per_run: bool):
         system = systems[0]
         nm = system.newmark
         nb, n = system.nb, system.n
@@ -144,8 +144,7 @@ class _Shared:
         self.eye_force = ops.eye_force
         self.blend = ops.blend
         # the vehicles: once per distinct set (a study: one; traffic events: one per event)
-        first = system_fingerprint(system)
-        self.per_run = any(system_fingerprint(s) != first for s in systems[1:])
+        self.per_run = per_run
         own = _VehicleOps(ops.R[nb:, vcols], ops.const[nb:], ops)
         if not self.per_run:
             vehicles = [own]
@@ -286,7 +285,8 @@ def march_lockstep(
     Parameters
     ----------
     systems : sequence of CoupledSystem
-        Equal :func:`system_fingerprint`; contact histories (and lengths) may differ.
+        Equal :func:`shape_fingerprint`; vehicles (:func:`system_fingerprint`), contact
+        histories and lengths may differ.
     on_chunk : callable, optional
         ``on_chunk(lo, states, forces)`` receives the histories chunk by chunk (states
         (m, B, 3, n) of q, q̇, q̈; contact forces (m, B, n_wheels) in N, compression
@@ -327,12 +327,12 @@ def march_lockstep(
     for b, s in enumerate(systems):
         q0, qd0, qdd0, lam0 = initial_state(s, bool(uni[b]))
         cur[b, 0], cur[b, 1], cur[b, 2], lam[b] = q0, qd0, qdd0, lam0
-    same = all(system_fingerprint(s) == system_fingerprint(s0) for s in systems[1:])
+    same = len({system_fingerprint(s) for s in systems}) == 1  # one set of vehicles
     if B > 1 and same and shares_geometry(systems):
         path = _RoadsPath(systems, uni)
         chunk = max(16, min(chunk, _CHUNK_ENTRIES // (B * 3 * n)))
     else:
-        path = _GeneralPath(systems, uni)
+        path = _GeneralPath(systems, uni, per_run=not same)
     keep = None
     if on_chunk is None:
         keep = [np.empty((t, 3, n)) for t in lengths], [np.empty((t, n_w)) for t in lengths]
@@ -373,9 +373,9 @@ def march_lockstep(
 class _GeneralPath:
     """Runs with their own wheel geometries: contact data stacked per run and chunk."""
 
-    def __init__(self, systems, uni):
+    def __init__(self, systems, uni, per_run: bool):
         self.systems = systems
-        self.sh = sh = _Shared(systems)
+        self.sh = sh = _Shared(systems, per_run)
         s0 = systems[0]
         self.work, self.factorizations = sh.work, sh.factorizations
         self.step = _stepper(

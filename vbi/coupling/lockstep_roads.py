@@ -79,7 +79,6 @@ class RoadGroup:
             self.work.factorizations += 1
             ops = lagrange_operators(s0, _DiagonalSolver(kinv), work=self.work, effective=eff)
             self.db = blocks  # (3, nb): q̄_b = Σ_j db[j] ∘ [q, q̇, q̈]_j
-            self.RbT = None
         else:
             solver = DenseBridgeSolver(eff.Khat_b)
             ops = lagrange_operators(s0, solver, work=self.work, effective=eff)
