@@ -15,7 +15,9 @@ Targets (issue #15 and #13, this 2-core machine, one run; every line prints the 
   within 1.3x of a repeated march in that process;
 * the Lagrange crossing <= 2x the same bridge under the truck's static axle loads as moving
   forces (both warm, same process);
-* the same crossing on 1,000 and 2,000 elements: <= 60 and <= 120 us per step;
+* the same crossing on 1,000 and 2,000 elements: <= 60 and <= 120 us per step (both paths
+  of the banded march: numpy/LAPACK, and the compiled kernels of the ``fast`` extra, warm:
+  numba loaded; a single run below ``vbi.jit.WORK`` takes the numpy path);
 * the 20-mode reduction ``{kind: modal, of: ss-25m, modes: 20}``: <= 10 us per step.
 
 Then (the older tables) the classical coupled formulation (re-assembled and re-factored every
@@ -193,12 +195,21 @@ def targets() -> None:
         f"  lagrange / moving forces              {a / b:7.2f}   target <= 2    "
         f"{'ok ' if a <= 2 * b else 'NOT'}   {load()}"
     )
+    from vbi import jit
+
+    paths = [("numpy", "0")] + ([("compiled", "1")] if jit.available() else [])
     for elements, target in ((1000, 60.0), (2000, 120.0)):
-        t, _ = per_step(case(truck, elements=elements), repeat=2)
-        print(
-            f"  {elements:5d} elements                        {t * 1e6:7.1f}   target <= "
-            f"{target:<4.0f} {'ok ' if t * 1e6 <= target else 'NOT'}   {load()}"
-        )
+        c = case(truck, elements=elements)
+        for label, mode in paths:
+            os.environ["VBI_JIT"] = mode
+            t, _ = per_step(c, repeat=3)
+            print(
+                f"  {elements:5d} elements, {label:8s}              {t * 1e6:7.1f}   target <= "
+                f"{target:<4.0f} {'ok ' if t * 1e6 <= target else 'NOT'}   {load()}"
+            )
+    os.environ.pop("VBI_JIT", None)
+    if not jit.available():
+        print("  (numba not installed: pip install -e '.[fast]' for the compiled path)")
     t, _ = per_step(modal_case(20), repeat=5)
     print(
         f"  20 modes of ss-25m                    {t * 1e6:7.1f}   target <= 10   "

@@ -15,6 +15,7 @@ from crossing import SS25, make_case
 from scipy.linalg import lapack
 
 import vbi.bridge.solvers as solvers
+from vbi import jit
 from vbi.bridge.protocol import Bridge, BridgeSolver, ContactRows, ExportMesh
 from vbi.bridge.registry import BRIDGE_MODELS, build_bridge
 from vbi.bridge.solvers import BandedBridgeSolver, DenseBridgeSolver
@@ -193,7 +194,10 @@ def test_banded_solves_are_counted_where_they_happen(monkeypatch):
     monkeypatch.setattr(solvers, "DENSE_LIMIT", 0)
     p = prepare(make_case(vehicles=TRUCK, solver={"dt": 4e-3}))
     result = march(p.system, "lagrange")
-    assert result.stats["bridge_solver"] == "banded" and result.factorizations == 2
+    # the band factor and the vehicles' (and the partitioned factor on the compiled path)
+    compiled = jit.wanted(p.system.n_steps * p.system.nb)
+    assert result.stats["bridge_solver"] == "banded"
+    assert result.factorizations == (3 if compiled else 2)
     # the inverse, one solve a step (K̂⁻¹Nᵀλ from the inverse's rows), the vehicles' inverse
     assert p.system.n_steps < result.solves < 2 * p.system.n_steps
     monkeypatch.setattr(solvers, "INVERSE_LIMIT", 0)

@@ -69,6 +69,8 @@ def test_lagrange_factors_once_whatever_the_number_of_steps(monkeypatch):
 
         return wrapper
 
+    # the numpy/LAPACK path (the compiled one adds the partitioned factor: tests/test_banded_step)
+    monkeypatch.setenv("VBI_JIT", "0")
     # every factorisation the coupling modules can reach goes through these
     monkeypatch.setattr(scipy.linalg, "cho_factor", counting(scipy.linalg.cho_factor))
     monkeypatch.setattr(lapack, "dpbtrf", counting(lapack.dpbtrf))

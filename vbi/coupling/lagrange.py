@@ -20,7 +20,8 @@ systems (and, for a held K̂_b⁻¹, the responses K̂_b⁻¹ N_kᵀ) of many st
 in vectorised blocks before the loop reaches them. With a held K̂_b⁻¹ (dense and modal
 bridges, :func:`_march_rows`) a step is then six small products on contiguous arrays; a
 banded bridge (:func:`_march_loop`) adds one banded solve for its prediction
-(``benchmarks/crossing.py``).
+(``benchmarks/crossing.py``); where numba is installed and the march is long enough to repay
+loading it (:mod:`vbi.jit`), that loop runs compiled (:mod:`vbi.coupling.banded_step`).
 
 With a generalised-α scheme (:mod:`vbi.integrate`) the same algebra holds with the scheme's
 K̂ and predictor blocks, and the contact forces enter equilibrium blended,
@@ -34,6 +35,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from vbi import jit
 from vbi.coupling.effective import lagrange_operators
 from vbi.coupling.method import CouplingMethod
 from vbi.coupling.system import CoupledSystem
@@ -55,6 +57,10 @@ _CHUNK_ENTRIES = 4_000_000
 _BLOCK_ENTRIES = 65_536
 #: Up to this many augmented DOFs the row kernel's one product also gives h (a modal bridge).
 _FOLD_H = 64
+#: Banded bridges up to this half-bandwidth (beams: 3) march in the compiled kernels of
+#: :mod:`vbi.coupling.banded_step` where numba is installed; wider bands (decks), whose
+#: lanes would carry 2 kd coupling columns a DOF, keep LAPACK's solves.
+_LANES_BAND = 8
 
 
 def _march_forces(
@@ -209,7 +215,9 @@ def _march_loop(
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
 
     Per step: q̄ and the vehicle rows from one product over the state row [q, q̇, q̈] (the
-    bridge part from a banded solve for large bridges); the right-hand side of the contact
+    bridge part from a banded solve for large bridges; where :func:`vbi.jit.wanted` says so,
+    the bridge's work over all its DOFs is compiled, :mod:`vbi.coupling.banded_step`, and a
+    chunk in bilateral contact is marched by one compiled call); the right-hand side of the contact
     system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is folded into
     its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
     its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a third of a banded
@@ -252,18 +260,47 @@ def _march_loop(
     gathered = np.empty(blocks * m4)
     summation = np.tile(np.repeat(np.eye(n_w), width, axis=0), (blocks, 1))  # (blocks m4, n_w)
     rhs = np.empty(n_w)
+    fast = False
     if not dense:
         P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
         solve = solver.solve
         mZg = -Zg
-        held = solver.inverse  # K̂_b⁻¹ up to INVERSE_LIMIT DOFs, else None
         response_b = np.empty(nb)
         R_v = np.ascontiguousarray(R[nb:])  # the vehicles' rows (the bridge's are solved)
         pred_v = pred[nb:]
+        fast = (
+            hasattr(solver, "lanes")
+            and solver.half_bandwidth <= _LANES_BAND
+            and jit.wanted(n_t * nb)
+        )
+        solver.compiled = fast  # before the first read of its inverse
+        held = solver.inverse  # K̂_b⁻¹ up to INVERSE_LIMIT DOFs, else None
+        if fast:  # the bridge's O(n) work in two compiled kernels (vbi.coupling.banded_step)
+            from vbi.coupling import banded_step
+
+            D_b, kp = banded_step.prediction_bands(P_b)
+            lanes_b = solver.lanes().arrays()
+            no_load = np.empty(0)
+            work_b = np.empty(nb)
+            qbar_b = pred[:nb]
+            update_c = np.ascontiguousarray(update, dtype=float)
+            keep_c = np.ascontiguousarray(keep1, dtype=float)
+            load_c = np.ascontiguousarray(load_force, dtype=float)
+            mZgT = np.ascontiguousarray(mZg.T)
+            held_c = held if held is not None else np.zeros((0, 0))
+            keep_s = np.ascontiguousarray(np.broadcast_to(keep, (n_w, n_w)), dtype=float)
+            eye_s = np.ascontiguousarray(forces[2], dtype=float)
     size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
     for lo, hi, state, lam_hist in window.chunks(size):
         rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
-        S_inv, response = _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg)
+        if fast and held is not None:  # the chunk's contact matrices in one compiled pass
+            S = np.empty((hi - lo, n_w, n_w))
+            banded_step.contact_matrices(
+                held, c.dofs[lo:hi], bw[lo:hi], c.w[lo:hi], s_const, keep_s, eye_s, S
+            )
+            S_inv, response = np.linalg.inv(S), None
+        else:
+            S_inv, response = _chunk_operators(solver, c, lo, hi, bw, s_const, forces, Zg)
         # coefficients of [q̄, q, q̇, q̈] at the wheels' DOFs in the right-hand side
         rwc = rw[lo:hi].reshape(hi - lo, m4)
         coeff = np.concatenate([bw[lo:hi].reshape(hi - lo, m4)] + [h * rwc for h in HG[0]], axis=1)
@@ -275,12 +312,45 @@ def _march_loop(
             const_k = np.ascontiguousarray(const_k[:, nb:])
         first = lo
         while True:
-            for k in range(first, hi):
+            whole = fast and not careful and not blend  # the chunk in one compiled loop
+            if whole:
+                banded_step.march_chunk(
+                    first - lo,
+                    hi - lo,
+                    state,
+                    lam_hist,
+                    D_b,
+                    kp,
+                    lanes_b,
+                    R_v,
+                    const_k,
+                    d,
+                    d3,
+                    coeff,
+                    width,
+                    keep_c,
+                    load_c,
+                    S_inv,
+                    mZgT,
+                    c.w[lo:hi].reshape(hi - lo, m4),
+                    held_c,
+                    update_c,
+                    pred,
+                    work_b,
+                )
+                for k in range(first, hi):
+                    step_done(k)
+            for k in range(hi if whole else first, hi):
                 j = k - lo
                 prev = state[j].reshape(-1)  # step k − 1
                 if dense:
                     np.matmul(R, prev, out=pred)
                     pred += const_k[j]
+                elif fast:
+                    R_v.dot(state[j][:, nb:].ravel(), out=pred_v)
+                    pred_v += const_k[j]
+                    known = blend * _nodal(c, k - 1, lam_hist[j], nb) if blend else no_load
+                    banded_step.predict(D_b, kp, prev, known, lanes_b, qbar_b)
                 else:
                     R_v.dot(state[j][:, nb:].ravel(), out=pred_v)
                     pred_v += const_k[j]
@@ -306,6 +376,14 @@ def _march_loop(
                 new = state[j + 1]
                 if dense:
                     np.subtract(qbar, lam @ response[j], out=new[0])
+                elif fast:  # u₁ = q̄ − K̂_b⁻¹ Σ N_iᵀ λ_i and the new rates, in one kernel
+                    np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
+                    weights = (c.w[k] * lam[:, None]).ravel()
+                    banded_step.correct(
+                        d[j], weights, held_c, lanes_b, work_b, qbar, rows, 3 * j, update_c, new
+                    )
+                    step_done(k)
+                    continue
                 else:
                     weights = (c.w[k] * lam[:, None]).ravel()
                     if held is not None:  # K̂_b⁻¹ N_kᵀ λ from the rows of K̂_b⁻¹ at the DOFs
@@ -316,6 +394,8 @@ def _march_loop(
                     np.subtract(qbar[nb:], lam @ mZg.T, out=new[0, nb:])
                 np.matmul(update, rows[3 * j : 3 * j + 4], out=new[1:])
                 step_done(k)
+            if fast:  # the kernels' solves: the prediction's, and the correction's unless held
+                solver.solves += (1 if held is not None else 2) * (hi - first)
             if careful or not unilateral:
                 break
             # the chunk was marched without looking at the signs: from its first tension on,
