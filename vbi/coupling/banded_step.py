@@ -27,7 +27,14 @@ import scipy.sparse as sp
 from vbi import jit
 from vbi.bridge import lanes
 
-__all__ = ["correct", "march_chunk", "predict", "prediction_bands"]
+__all__ = [
+    "contact_matrices",
+    "correct",
+    "march_chunk",
+    "predict",
+    "prediction_bands",
+    "predictor_load",
+]
 
 
 def prediction_bands(P_b) -> tuple[np.ndarray, int]:
@@ -43,14 +50,9 @@ def prediction_bands(P_b) -> tuple[np.ndarray, int]:
 
 
 @jit.njit
-def predict(D, kp, state, known, solver, out) -> None:
-    """out ← K̂⁻¹ (P [q, q̇, q̈] − known): the bridge's prediction q̄ (out (nb,)).
-
-    ``D, kp`` from :func:`prediction_bands`; ``state`` the previous step's flat state row
-    (3 n,) = [q, q̇, q̈]; ``known`` (nb,) a load subtracted (the previous contact forces of
-    a generalised-α scheme) or of size 0; ``solver`` the arrays of the partitioned factor
-    of K̂_b (:meth:`vbi.bridge.lanes.Lanes.arrays`).
-    """
+def predictor_load(D, kp, state, out) -> None:
+    """out ← P [q, q̇, q̈] (out (nb,)): the bridge's predictor load from the flat state row
+    ``state`` (3 n,) by the diagonals ``D, kp`` of :func:`prediction_bands`."""
     nb = out.shape[0]
     n = state.shape[0] // 3
     inner = range(kp, nb - kp) if nb > 2 * kp else range(0)
@@ -88,6 +90,19 @@ def predict(D, kp, state, known, solver, out) -> None:
                 if c >= 0 and c < nb:
                     s += D[i, b, o] * state[b * n + c]
         out[i] = s
+
+
+@jit.njit
+def predict(D, kp, state, known, solver, out) -> None:
+    """out ← K̂⁻¹ (P [q, q̇, q̈] − known): the bridge's prediction q̄ (out (nb,)).
+
+    ``D, kp`` from :func:`prediction_bands`; ``state`` the previous step's flat state row
+    (3 n,) = [q, q̇, q̈]; ``known`` (nb,) a load subtracted (the previous contact forces of
+    a generalised-α scheme) or of size 0; ``solver`` the arrays of the partitioned factor
+    of K̂_b (:meth:`vbi.bridge.lanes.Lanes.arrays`).
+    """
+    nb = out.shape[0]
+    predictor_load(D, kp, state, out)
     if known.shape[0] == nb:
         for i in range(nb):
             out[i] -= known[i]

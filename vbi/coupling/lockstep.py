@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from vbi import jit
 from vbi.bridge import solvers
 from vbi.bridge.solvers import DenseBridgeSolver
 from vbi.coupling.divergence import FORCE_BOUND, first_divergence, force_scale
@@ -135,6 +136,7 @@ class _Shared:
         self.work.factorizations += solver.factorizations
         self.work.solves += solver.solves
         self.inverse = ops.solver.inverse
+        self.P_b = eff.P_b  # the bridge's predictor blocks (the compiled step's g = P x)
         self.RbT = np.ascontiguousarray(ops.R[:nb].T)  # (3n, nb); zero vehicle rows
         vcols = np.concatenate([np.arange(j * n + nb, (j + 1) * n) for j in range(3)])
         self.HG = ops.HG
@@ -211,14 +213,13 @@ def _check_shared(systems: Sequence[CoupledSystem]) -> None:
         )
 
 
-def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
-    """Contact data of steps [lo, hi) for every run, padded past each run's end, and what
-    follows from it alone: flat gather/scatter indices and the inverse of the small system.
-    """
+def _gather(systems, roads, lo: int, hi: int):
+    """Contact data of steps [lo, hi) for every run, padded past each run's end (wheels off
+    the bridge, the road frozen at its last value): DOFs, weights w and rows b (m, B, n_w,
+    width), road terms e (m, B, n_w)."""
     m, B = hi - lo, len(systems)
-    n_w, nb, n = systems[0].n_wheels, systems[0].nb, systems[0].n
+    n_w = systems[0].n_wheels
     width = systems[0].contact.width
-    rho = sh.rho
     dofs = np.zeros((m, B, n_w, width), dtype=np.intp)
     w = np.zeros((m, B, n_w, width))
     bw = np.zeros((m, B, n_w, width))
@@ -233,6 +234,18 @@ def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
             bw[:k, b] = b_rows[lo:top]
             e[:k, b] = road[lo:top]
         e[k:, b] = road[-1]
+    return dofs, w, bw, e
+
+
+def _stack(systems, roads, lo: int, hi: int, sh: _Shared):
+    """:func:`_gather`'s contact data and what follows from it alone: flat gather/scatter
+    indices and the inverse of the small system."""
+    B = len(systems)
+    n_w, nb, n = systems[0].n_wheels, systems[0].nb, systems[0].n
+    width = systems[0].contact.width
+    rho = sh.rho
+    dofs, w, bw, e = _gather(systems, roads, lo, hi)
+    m = dofs.shape[0]
     ar = np.arange(nb)
     if width == nb and ((dofs == ar) | ((w == 0.0) & (bw == 0.0))).all():
         # rows over every DOF (a modal bridge; zero weights elsewhere): b K̂⁻¹ Bᵀ is two
@@ -390,7 +403,33 @@ class _GeneralPath:
             for b, s in enumerate(systems)
         ]
 
+        # compiled where numba is installed (a batch process: loading it pays), Newmark only
+        self.kernel = None
+        if jit.enabled() and not sh.blend and sh.inverse is not None:
+            from vbi.coupling import banded_step, lockstep_kernel
+
+            self.kernel = lockstep_kernel
+            self.D, self.kp = banded_step.prediction_bands(sh.P_b)
+            B, nb, n, n_w = len(systems), s0.nb, s0.n, s0.n_wheels
+            nv = n - nb
+            self.scratch = (
+                np.empty((B, nb)),
+                np.empty((B, nb)),
+                np.empty((B, nv + n_w)),
+                np.empty((B, n)),
+                np.empty((B, n)),
+                np.empty(n_w),
+            )
+            self.uni = np.ascontiguousarray(uni, dtype=np.bool_)
+            if sh.any_force:
+                self.keep = np.ascontiguousarray(sh.keep, dtype=float)
+                self.eye_force = np.ascontiguousarray(sh.eye_force, dtype=float)
+            else:
+                self.keep, self.eye_force = np.ones(n_w), np.zeros((n_w, n_w))
+
     def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        if self.kernel is not None:
+            return self._compiled(cur, lam, lo, hi, buf_q, buf_f)
         sh, step = self.sh, self.step
         data = _stack(self.systems, self.roads, lo, hi, sh)
         for k in range(lo, hi):
@@ -399,6 +438,41 @@ class _GeneralPath:
                 step(cur, lam, *(a[j] for a in data), advance=k > 0)
             buf_q[j] = cur
             buf_f[j] = lam
+
+    def _compiled(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        """The chunk by :func:`vbi.coupling.lockstep_kernel.march_runs`; a step with a wheel in
+        tension, and those after it while a wheel flies, by the numpy step (active sets)."""
+        sh, kern = self.sh, self.kernel
+        m, B = hi - lo, len(self.systems)
+        s0 = self.systems[0]
+        nb, n, n_w = s0.nb, s0.n, s0.n_wheels
+        dofs, w, bw, e = _gather(self.systems, self.roads, lo, hi)
+        S = np.empty((m, B, n_w, n_w))
+        kern.contact_matrices(sh.inverse, dofs, bw, w, sh.s_const, self.keep, self.eye_force, S)
+        s_inv = np.linalg.inv(S)
+        rw = np.ascontiguousarray(np.broadcast_to(sh.rho[None, :, :, None] * w, w.shape))
+        a1, a0 = float(sh.coef[0, 0]), float(sh.coef[1, 0])
+        run = np.arange(B)[:, None, None]
+        j = 0
+        if lo == 0:  # step 0 is the initial state
+            buf_q[0], buf_f[0] = cur, lam
+            j = 1
+        while j < m:
+            if not self.step.airborne.any():
+                j = kern.march_runs(
+                    j, m, cur, lam, buf_q, buf_f, self.D, self.kp, sh.inverse, sh.RvT,
+                    sh.const_v, sh.ZgT, sh.HG, a1, a0, dofs, w, bw, rw, e, s_inv, self.keep,
+                    sh.load_force, self.uni, *self.scratch,
+                )  # fmt: skip
+                if j == m:
+                    break
+            d = dofs[j]  # this step by the numpy step: a wheel in tension or in flight
+            self.step(
+                cur, lam, d + run * (n + n_w), d + run * n, d + run * nb, w[j], bw[j], rw[j],
+                e[j], s_inv[j],
+            )  # fmt: skip
+            buf_q[j], buf_f[j] = cur, lam
+            j += 1
 
 
 class _RoadsPath:
@@ -519,4 +593,5 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
         np.multiply(q1, a0, out=cur[:, 2])  # q̈₁ = a0 q₁ + g
         cur[:, 2] += hdd
 
+    step.airborne = airborne  # the runs with a wheel in flight (read by the caller)
     return step

@@ -1,0 +1,146 @@
+"""The lockstep step of :mod:`vbi.coupling.lockstep`, compiled: many runs, one call a chunk.
+
+A lockstep group marches B runs on one dense bridge (:class:`~vbi.coupling.lockstep._Shared`:
+K̂_b⁻¹ held). In numpy a step is about twenty calls over (B, n) arrays whatever B is, so a
+small group (traffic events: a handful of runs of one shape) pays 10 µs a run-step in call
+overhead. Here a chunk of steps is one compiled loop (:func:`march_runs`), per run and step:
+
+* the bridge's predictor load g = P [q, q̇, q̈] (P = [P0 P1 P2] banded, row by row as in
+  :func:`vbi.coupling.banded_step.prediction_bands`) and its prediction at the wheels' DOFs
+  only, (K̂_b⁻¹ g)[d] from the rows of K̂_b⁻¹ there;
+* the vehicles' prediction and contact rows ``R_v [q, q̇, q̈]_v + c``;
+* the known parts h, g' of q̇₁ = a1 q₁ + h, q̈₁ = a0 q₁ + g';
+* the contact system's right-hand side and λ = S⁻¹ rhs (S⁻¹ of the chunk's steps from
+  :func:`contact_matrices` and one batched inverse);
+* the new state: u₁ = K̂_b⁻¹ (g − Σ N_iᵀ λ_i) (one (B, nb) × (nb, nb) BLAS product for the
+  group), the vehicles' q₁ = q̄_v + Zᵀλ, and the rates.
+
+The same algebra as the numpy step (:func:`vbi.coupling.lockstep._stepper`), only the
+prediction is formed as K̂_b⁻¹ g rather than (K̂_b⁻¹ P) x: equal to round-off
+(``tests/test_lockstep_kernel.py``). A step in which a unilateral run has a wheel in tension
+stops the loop (:func:`march_runs` returns its index, nothing of it written): the caller
+takes that step and those after it with the numpy step and its active sets until every
+wheel is on the road again.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vbi import jit
+from vbi.coupling.banded_step import predictor_load
+
+__all__ = ["contact_matrices", "march_runs"]
+
+
+@jit.njit
+def contact_matrices(inverse, dofs, bw, w, s_const, keep, eye_force, out) -> None:
+    """S = b K̂_b⁻¹ Bᵀ + s_const of a chunk's steps and runs into ``out`` (m, B, n_w, n_w):
+    ``S[k, b, i, j] = Σ_a bw[k, b, i, a] Σ_c K̂_b⁻¹[d_kbia, d_kbjc] w[k, b, j, c] +
+    s_const[b or 0, i, j]``, then ``S keep[:, None] + eye_force`` (a moving force's row; keep
+    ones and eye_force zero without moving forces). ``dofs, bw, w`` (m, B, n_w, width);
+    ``s_const`` (B or 1, n_w, n_w)."""
+    m, B, n_w, width = dofs.shape
+    shared = s_const.shape[0] == 1
+    for k in range(m):
+        for b in range(B):
+            sb = 0 if shared else b
+            for i in range(n_w):
+                for j in range(n_w):
+                    s = 0.0
+                    for a in range(width):
+                        row = inverse[dofs[k, b, i, a]]
+                        t = 0.0
+                        for c in range(width):
+                            t += row[dofs[k, b, j, c]] * w[k, b, j, c]
+                        s += bw[k, b, i, a] * t
+                    out[k, b, i, j] = (s + s_const[sb, i, j]) * keep[i] + eye_force[i, j]
+
+
+@jit.njit
+def march_runs(
+    j0, m, cur, lam, buf_q, buf_f, D, kp, inverse, RvT, const_v, ZgT, HG, a1, a0, dofs, w,
+    bw, rw, e, s_inv, keep, load_force, uni, g, t, xv, hd, hdd, rhs,
+) -> int:  # fmt: skip
+    """March steps j0 … m − 1 of a chunk for every run; returns m, or the first step in
+    which a unilateral run has a wheel in tension (not taken: ``cur`` holds the state before
+    it, ``buf_q``/``buf_f`` rows from it on are not written).
+
+    ``cur`` (B, 3, n) and ``lam`` (B, n_w): the state and contact forces before step j0
+    (updated in place); step j's are written to ``buf_q[j]``, ``buf_f[j]``. ``D, kp``: the
+    bridge's predictor blocks; ``inverse`` K̂_b⁻¹ (nb, nb); ``RvT`` (Bv, 3 nv, nv + n_w),
+    ``const_v`` (Bv, nv + n_w), ``ZgT`` (Bv, n_w, nv), ``load_force`` (Bv, n_w) the
+    vehicles' operators, Bv = B (per run) or 1 (shared); ``HG`` (2, 3); ``dofs, w, bw,
+    rw`` (m, B, n_w, width), ``e`` (m, B, n_w), ``s_inv`` (m, B, n_w, n_w) the chunk's
+    contact data; ``keep`` (n_w,); ``uni`` (B,) unilateral runs; the rest scratch: ``g, t``
+    (B, nb), ``xv`` (B, nv + n_w), ``hd, hdd`` (B, n), ``rhs`` (n_w,).
+    """
+    B, _, n = cur.shape
+    nb = inverse.shape[0]
+    nv = n - nb
+    n_w = lam.shape[1]
+    width = dofs.shape[3]
+    shared = RvT.shape[0] == 1
+    one_geometry = dofs.shape[1] == 1
+    for j in range(j0, m):
+        for b in range(B):
+            vb = 0 if shared else b
+            gm = 0 if one_geometry else b
+            x = cur[b].reshape(-1)  # [q, q̇, q̈] of the step before
+            gb = g[b]
+            predictor_load(D, kp, x, gb)  # g = P x
+            for r in range(nv + n_w):  # the vehicles' prediction and rows
+                xv[b, r] = const_v[vb, r]
+            for blk in range(3):
+                for v in range(nv):
+                    xq = x[blk * n + nb + v]
+                    if xq != 0.0:
+                        for r in range(nv + n_w):
+                            xv[b, r] += RvT[vb, blk * nv + v, r] * xq
+            for i in range(n):
+                hd[b, i] = HG[0, 0] * x[i] + HG[0, 1] * x[n + i] + HG[0, 2] * x[2 * n + i]
+                hdd[b, i] = HG[1, 0] * x[i] + HG[1, 1] * x[n + i] + HG[1, 2] * x[2 * n + i]
+            for i in range(n_w):
+                s = xv[b, nv + i] + e[j, b, i]
+                for a in range(width):
+                    d = dofs[j, gm, i, a]
+                    if bw[j, gm, i, a] != 0.0:
+                        row = inverse[d]
+                        qbar = 0.0
+                        for c in range(nb):
+                            qbar += row[c] * gb[c]
+                        s += bw[j, gm, i, a] * qbar
+                    s += rw[j, gm, i, a] * hd[b, d]
+                rhs[i] = s * keep[i] + load_force[vb, i]
+            for i in range(n_w):
+                s = 0.0
+                for k in range(n_w):
+                    s += s_inv[j, gm, i, k] * rhs[k]
+                lam[b, i] = s
+            if uni[b]:
+                for i in range(n_w):
+                    if lam[b, i] < 0.0:
+                        return j  # (lam is scratch until the step is taken)
+            tb = t[b]
+            for i in range(nb):
+                tb[i] = gb[i]
+            for i in range(n_w):
+                for a in range(width):
+                    tb[dofs[j, gm, i, a]] -= w[j, gm, i, a] * lam[b, i]
+        np.dot(t, inverse, g)  # u₁ = K̂_b⁻¹ (g − Σ Nᵀλ), K̂_b⁻¹ symmetric (g reused)
+        for b in range(B):
+            vb = 0 if shared else b
+            q1 = cur[b, 0]
+            for i in range(nb):
+                q1[i] = g[b, i]
+            for v in range(nv):
+                s = xv[b, v]
+                for i in range(n_w):
+                    s += lam[b, i] * ZgT[vb, i, v]
+                q1[nb + v] = s
+            for i in range(n):
+                cur[b, 1, i] = a1 * q1[i] + hd[b, i]
+                cur[b, 2, i] = a0 * q1[i] + hdd[b, i]
+            buf_q[j, b] = cur[b]
+            buf_f[j, b] = lam[b]
+    return m
