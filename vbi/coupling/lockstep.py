@@ -58,6 +58,10 @@ CHUNK = 64
 #: group, whose groups are large.
 _CHUNK_ENTRIES = 2**22
 
+#: Steps a chunk of the compiled step (:mod:`vbi.coupling.lockstep_kernel`) at least holds,
+#: within :data:`_CHUNK_ENTRIES`.
+_COMPILED_CHUNK = 256
+
 #: Contraction order of b K̂⁻¹ Bᵀ: the K̂⁻¹ entries with N first, then with b.
 _PATH = ["einsum_path", (0, 1), (0, 1)]
 
@@ -346,6 +350,8 @@ def march_lockstep(
         chunk = max(16, min(chunk, _CHUNK_ENTRIES // (B * 3 * n)))
     else:
         path = _GeneralPath(systems, uni, per_run=not same)
+    if path.kernel is not None:  # compiled: longer chunks spread the per-chunk work
+        chunk = max(16, min(max(chunk, _COMPILED_CHUNK), _CHUNK_ENTRIES // (B * 3 * n)))
     keep = None
     if on_chunk is None:
         keep = [np.empty((t, 3, n)) for t in lengths], [np.empty((t, n_w)) for t in lengths]
@@ -479,11 +485,40 @@ class _RoadsPath:
     """Runs with one wheel geometry (:mod:`vbi.coupling.lockstep_roads`)."""
 
     def __init__(self, systems, uni):
-        self.group = RoadGroup(systems, uni)
-        self.work, self.factorizations = self.group.work, self.group.factorizations
+        self.group = g = RoadGroup(systems, uni)
+        self.work, self.factorizations = g.work, g.factorizations
         self.roads = [s.road_term() for s in systems]
+        # compiled where numba is installed: a dense bridge, Newmark (the shared geometry as
+        # one run's contact data for :func:`vbi.coupling.lockstep_kernel.march_runs`)
+        self.kernel = None
+        if jit.enabled() and not g.blend and g.inverse is not None:
+            from vbi.coupling import banded_step, lockstep_kernel
+
+            self.kernel = lockstep_kernel
+            self.D, self.kp = banded_step.prediction_bands(g.P_b)
+            B, nb, n, n_w, nv = g.B, g.nb, g.n, g.n_w, g.nv
+            self.scratch = (
+                np.empty((B, nb)),
+                np.empty((B, nb)),
+                np.empty((B, nv + n_w)),
+                np.empty((B, n)),
+                np.empty((B, n)),
+                np.empty(n_w),
+            )
+            self.vehicles = tuple(
+                np.ascontiguousarray(a[None]) for a in (g.RvT, g.const_v, g.ZgT, g.load_force)
+            )
+            if g.any_force:
+                self.keep = np.ascontiguousarray(g.keep, dtype=float)
+                self.eye_force = np.ascontiguousarray(g.eye_force, dtype=float)
+            else:
+                self.keep, self.eye_force = np.ones(n_w), np.zeros((n_w, n_w))
+            self.s_const = np.ascontiguousarray(g.s_const[None])
+            self.uni = np.ascontiguousarray(g.uni, dtype=np.bool_)
 
     def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        if self.kernel is not None:
+            return self._compiled(cur, lam, lo, hi, buf_q, buf_f)
         g = self.group
         rows = g.rows(lo, hi)
         e = np.stack([r[lo:hi] for r in self.roads], axis=1)  # (m, B, n_w), equal lengths
@@ -500,6 +535,40 @@ class _RoadsPath:
             prev = buf_q[j]
             buf_f[j] = lam
         cur[:] = prev  # the state the next chunk starts from
+
+    def _compiled(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
+        """The chunk by :func:`vbi.coupling.lockstep_kernel.march_runs`; a step with a wheel in
+        tension, and those after it while a wheel flies, by the group's numpy step."""
+        g, kern = self.group, self.kernel
+        m, n_w = hi - lo, g.n_w
+        dofs = np.ascontiguousarray(g.dofs[lo:hi][:, None])
+        w = np.ascontiguousarray(g.w[lo:hi][:, None])
+        bw = w + (g.rho * g.velocity[lo:hi])[:, None, :, None] * g.dw[lo:hi][:, None]
+        rw = np.ascontiguousarray(g.rho[None, None, :, None] * w)
+        S = np.empty((m, 1, n_w, n_w))
+        kern.contact_matrices(g.inverse, dofs, bw, w, self.s_const, self.keep, self.eye_force, S)
+        s_inv = np.linalg.inv(S)
+        e = np.ascontiguousarray(np.stack([r[lo:hi] for r in self.roads], axis=1))
+        RvT, const_v, ZgT, load_force = self.vehicles
+        rows = None
+        j = 0
+        if lo == 0:  # step 0 is the initial state
+            buf_q[0], buf_f[0] = cur, lam
+            j = 1
+        while j < m:
+            if not g.airborne.any():
+                j = kern.march_runs(
+                    j, m, cur, lam, buf_q, buf_f, self.D, self.kp, g.inverse, RvT, const_v,
+                    ZgT, g.h, g.a1, g.a0, dofs, w, bw, rw, e, s_inv, self.keep, load_force,
+                    self.uni, *self.scratch,
+                )  # fmt: skip
+                if j == m:
+                    break
+            if rows is None:  # this step by the numpy step: a wheel in tension or in flight
+                rows = g.rows(lo, hi)
+            g.step(cur, lam, *(a[j] for a in rows), e[j])
+            buf_q[j], buf_f[j] = cur, lam
+            j += 1
 
 
 def _check_chunk(systems, lengths, scales, lo, hi, buf_q, buf_f) -> None:

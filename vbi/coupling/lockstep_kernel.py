@@ -58,6 +58,23 @@ def contact_matrices(inverse, dofs, bw, w, s_const, keep, eye_force, out) -> Non
 
 
 @jit.njit
+def _wheel_rows(inverse, dofs, bw, out) -> None:
+    """out (n_w, nb) ← the rows b_i K̂_b⁻¹ = Σ_a bw[i, a] K̂_b⁻¹[d_ia] (K̂_b⁻¹ symmetric)."""
+    n_w, width = dofs.shape
+    nb = out.shape[1]
+    for i in range(n_w):
+        row = out[i]
+        for c in range(nb):
+            row[c] = 0.0
+        for a in range(width):
+            f = bw[i, a]
+            if f != 0.0:
+                k = inverse[dofs[i, a]]
+                for c in range(nb):
+                    row[c] += f * k[c]
+
+
+@jit.njit
 def march_runs(
     j0, m, cur, lam, buf_q, buf_f, D, kp, inverse, RvT, const_v, ZgT, HG, a1, a0, dofs, w,
     bw, rw, e, s_inv, keep, load_force, uni, g, t, xv, hd, hdd, rhs,
@@ -80,6 +97,8 @@ def march_runs(
     nv = n - nb
     n_w = lam.shape[1]
     width = dofs.shape[3]
+    Yb = np.empty((n_w, nb))
+    bq = np.empty(n_w)
     shared = RvT.shape[0] == 1
     one_geometry = dofs.shape[1] == 1
     for j in range(j0, m):
@@ -100,17 +119,19 @@ def march_runs(
             for i in range(n):
                 hd[b, i] = HG[0, 0] * x[i] + HG[0, 1] * x[n + i] + HG[0, 2] * x[2 * n + i]
                 hdd[b, i] = HG[1, 0] * x[i] + HG[1, 1] * x[n + i] + HG[1, 2] * x[2 * n + i]
+            if b == 0 or not one_geometry:  # the rows b K̂_b⁻¹ (n_w, nb) of this geometry
+                _wheel_rows(inverse, dofs[j, gm], bw[j, gm], Yb)
+            # b q̄ = (b K̂_b⁻¹) g: the wheels' sums side by side over g (no chain of sums)
             for i in range(n_w):
-                s = xv[b, nv + i] + e[j, b, i]
+                bq[i] = 0.0
+            for c in range(nb):
+                gc = gb[c]
+                for i in range(n_w):
+                    bq[i] += Yb[i, c] * gc
+            for i in range(n_w):
+                s = bq[i] + xv[b, nv + i] + e[j, b, i]
                 for a in range(width):
-                    d = dofs[j, gm, i, a]
-                    if bw[j, gm, i, a] != 0.0:
-                        row = inverse[d]
-                        qbar = 0.0
-                        for c in range(nb):
-                            qbar += row[c] * gb[c]
-                        s += bw[j, gm, i, a] * qbar
-                    s += rw[j, gm, i, a] * hd[b, d]
+                    s += rw[j, gm, i, a] * hd[b, dofs[j, gm, i, a]]
                 rhs[i] = s * keep[i] + load_force[vb, i]
             for i in range(n_w):
                 s = 0.0

@@ -88,6 +88,7 @@ class RoadGroup:
             self.db = None
             # g = Σ_j P_j [q, q̇, q̈]_j, the bridge's predictor load (K̂ q̄ = g): sparse
             self.PT = sp.vstack([P.T for P in eff.P_b], format="csr")  # (3 nb, nb)
+        self.P_b = eff.P_b
         self.factorizations = self.work.factorizations
         vcols = np.concatenate([np.arange(j * n + nb, (j + 1) * n) for j in range(3)])
         self.RvT = np.ascontiguousarray(ops.R[nb:, vcols].T)  # (3nv, nv + n_w)
