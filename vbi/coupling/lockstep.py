@@ -412,26 +412,11 @@ class _GeneralPath:
         # compiled where numba is installed (a batch process: loading it pays), Newmark only
         self.kernel = None
         if jit.enabled() and not sh.blend and sh.inverse is not None:
-            from vbi.coupling import banded_step, lockstep_kernel
-
-            self.kernel = lockstep_kernel
-            self.D, self.kp = banded_step.prediction_bands(sh.P_b)
-            B, nb, n, n_w = len(systems), s0.nb, s0.n, s0.n_wheels
-            nv = n - nb
-            self.scratch = (
-                np.empty((B, nb)),
-                np.empty((B, nb)),
-                np.empty((B, nv + n_w)),
-                np.empty((B, n)),
-                np.empty((B, n)),
-                np.empty(n_w),
-            )
-            self.uni = np.ascontiguousarray(uni, dtype=np.bool_)
-            if sh.any_force:
-                self.keep = np.ascontiguousarray(sh.keep, dtype=float)
-                self.eye_force = np.ascontiguousarray(sh.eye_force, dtype=float)
-            else:
-                self.keep, self.eye_force = np.ones(n_w), np.zeros((n_w, n_w))
+            self.kernel = _Compiled(
+                s0, len(systems), sh.P_b, sh.inverse, (sh.RvT, sh.const_v, sh.ZgT, sh.load_force),
+                sh.s_const, sh.keep if sh.any_force else None, sh.eye_force, sh.HG,
+                float(sh.coef[0, 0]), float(sh.coef[1, 0]), uni,
+            )  # fmt: skip
 
     def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
         if self.kernel is not None:
@@ -446,39 +431,8 @@ class _GeneralPath:
             buf_f[j] = lam
 
     def _compiled(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
-        """The chunk by :func:`vbi.coupling.lockstep_kernel.march_runs`; a step with a wheel in
-        tension, and those after it while a wheel flies, by the numpy step (active sets)."""
-        sh, kern = self.sh, self.kernel
-        m, B = hi - lo, len(self.systems)
-        s0 = self.systems[0]
-        nb, n, n_w = s0.nb, s0.n, s0.n_wheels
         dofs, w, bw, e = _gather(self.systems, self.roads, lo, hi)
-        S = np.empty((m, B, n_w, n_w))
-        kern.contact_matrices(sh.inverse, dofs, bw, w, sh.s_const, self.keep, self.eye_force, S)
-        s_inv = np.linalg.inv(S)
-        rw = np.ascontiguousarray(np.broadcast_to(sh.rho[None, :, :, None] * w, w.shape))
-        a1, a0 = float(sh.coef[0, 0]), float(sh.coef[1, 0])
-        run = np.arange(B)[:, None, None]
-        j = 0
-        if lo == 0:  # step 0 is the initial state
-            buf_q[0], buf_f[0] = cur, lam
-            j = 1
-        while j < m:
-            if not self.step.airborne.any():
-                j = kern.march_runs(
-                    j, m, cur, lam, buf_q, buf_f, self.D, self.kp, sh.inverse, sh.RvT,
-                    sh.const_v, sh.ZgT, sh.HG, a1, a0, dofs, w, bw, rw, e, s_inv, self.keep,
-                    sh.load_force, self.uni, *self.scratch,
-                )  # fmt: skip
-                if j == m:
-                    break
-            d = dofs[j]  # this step by the numpy step: a wheel in tension or in flight
-            self.step(
-                cur, lam, d + run * (n + n_w), d + run * n, d + run * nb, w[j], bw[j], rw[j],
-                e[j], s_inv[j],
-            )  # fmt: skip
-            buf_q[j], buf_f[j] = cur, lam
-            j += 1
+        self.kernel.march(cur, lam, lo, buf_q, buf_f, dofs, w, bw, self.sh.rho, e)
 
 
 class _RoadsPath:
@@ -489,32 +443,15 @@ class _RoadsPath:
         self.work, self.factorizations = g.work, g.factorizations
         self.roads = [s.road_term() for s in systems]
         # compiled where numba is installed: a dense bridge, Newmark (the shared geometry as
-        # one run's contact data for :func:`vbi.coupling.lockstep_kernel.march_runs`)
+        # one run's contact data)
         self.kernel = None
         if jit.enabled() and not g.blend and g.inverse is not None:
-            from vbi.coupling import banded_step, lockstep_kernel
-
-            self.kernel = lockstep_kernel
-            self.D, self.kp = banded_step.prediction_bands(g.P_b)
-            B, nb, n, n_w, nv = g.B, g.nb, g.n, g.n_w, g.nv
-            self.scratch = (
-                np.empty((B, nb)),
-                np.empty((B, nb)),
-                np.empty((B, nv + n_w)),
-                np.empty((B, n)),
-                np.empty((B, n)),
-                np.empty(n_w),
-            )
-            self.vehicles = tuple(
-                np.ascontiguousarray(a[None]) for a in (g.RvT, g.const_v, g.ZgT, g.load_force)
-            )
-            if g.any_force:
-                self.keep = np.ascontiguousarray(g.keep, dtype=float)
-                self.eye_force = np.ascontiguousarray(g.eye_force, dtype=float)
-            else:
-                self.keep, self.eye_force = np.ones(n_w), np.zeros((n_w, n_w))
-            self.s_const = np.ascontiguousarray(g.s_const[None])
-            self.uni = np.ascontiguousarray(g.uni, dtype=np.bool_)
+            self.kernel = _Compiled(
+                systems[0], g.B, g.P_b, g.inverse,
+                tuple(a[None] for a in (g.RvT, g.const_v, g.ZgT, g.load_force)),
+                g.s_const[None], g.keep if g.any_force else None, g.eye_force, g.h, g.a1, g.a0,
+                uni,
+            )  # fmt: skip
 
     def march(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
         if self.kernel is not None:
@@ -537,37 +474,79 @@ class _RoadsPath:
         cur[:] = prev  # the state the next chunk starts from
 
     def _compiled(self, cur, lam, lo, hi, buf_q, buf_f) -> None:
-        """The chunk by :func:`vbi.coupling.lockstep_kernel.march_runs`; a step with a wheel in
-        tension, and those after it while a wheel flies, by the group's numpy step."""
-        g, kern = self.group, self.kernel
-        m, n_w = hi - lo, g.n_w
-        dofs = np.ascontiguousarray(g.dofs[lo:hi][:, None])
-        w = np.ascontiguousarray(g.w[lo:hi][:, None])
+        g = self.group
+        dofs = g.dofs[lo:hi][:, None]
+        w = g.w[lo:hi][:, None]
         bw = w + (g.rho * g.velocity[lo:hi])[:, None, :, None] * g.dw[lo:hi][:, None]
-        rw = np.ascontiguousarray(g.rho[None, None, :, None] * w)
-        S = np.empty((m, 1, n_w, n_w))
-        kern.contact_matrices(g.inverse, dofs, bw, w, self.s_const, self.keep, self.eye_force, S)
+        e = np.stack([r[lo:hi] for r in self.roads], axis=1)
+        self.kernel.march(cur, lam, lo, buf_q, buf_f, dofs, w, bw, g.rho[None], e)
+
+
+class _Compiled:
+    """A lockstep group's march by :mod:`vbi.coupling.lockstep_kernel`: its operators, the
+    runs' active sets (owned here: a run's steps are all the kernel's, whatever the others
+    do) and the scratch of the kernel."""
+
+    def __init__(self, s0, B, P_b, inverse, vehicles, s_const, keep, eye_force, HG, a1, a0, uni):
+        from vbi.coupling import banded_step, lockstep_kernel
+
+        self.kern = lockstep_kernel
+        nb, n, n_w = s0.nb, s0.n, s0.n_wheels
+        self.D, self.kp = banded_step.prediction_bands(P_b)
+        self.inverse = inverse
+        self.vehicles = tuple(np.ascontiguousarray(a) for a in vehicles)  # RvT, c, ZgT, P
+        self.s_const = np.ascontiguousarray(s_const)
+        if keep is None:  # no moving forces
+            self.keep, self.eye_force = np.ones(n_w), np.zeros((n_w, n_w))
+        else:
+            self.keep = np.ascontiguousarray(keep, dtype=float)
+            self.eye_force = np.ascontiguousarray(eye_force, dtype=float)
+        self.HG, self.a1, self.a0 = np.ascontiguousarray(HG), float(a1), float(a0)
+        self.uni = np.ascontiguousarray(uni, dtype=np.bool_)
+        self.free = s0.kind != CoupledSystem.FORCE
+        self.airborne = np.zeros(B, dtype=np.bool_)
+        self.need = np.zeros(B, dtype=np.bool_)
+        self.active = np.ones((B, n_w), dtype=bool)
+        self.g, self.t = np.empty((B, nb)), np.empty((B, nb))
+        self.xv = np.empty((B, n - nb + n_w))
+        self.hd, self.hdd = np.empty((B, n)), np.empty((B, n))
+        self.rhs = np.empty((B, n_w))
+
+    def march(self, cur, lam, lo, buf_q, buf_f, dofs, w, bw, rho, e) -> None:
+        """Steps lo … lo + m − 1 (row j of the buffers: step lo + j) from the chunk's contact
+        data ``dofs, w, bw`` (m, B or 1, n_w, width), ``rho`` (B or 1, n_w), road terms
+        ``e`` (m, B, n_w)."""
+        kern = self.kern
+        m, n_w = dofs.shape[0], dofs.shape[2]
+        dofs, w, bw = (np.ascontiguousarray(a) for a in (dofs, w, bw))
+        rw = np.ascontiguousarray(np.broadcast_to(rho[None, :, :, None] * w, w.shape))
+        e = np.ascontiguousarray(e)
+        S = np.empty((m, dofs.shape[1], n_w, n_w))
+        kern.contact_matrices(self.inverse, dofs, bw, w, self.s_const, self.keep, self.eye_force, S)
         s_inv = np.linalg.inv(S)
-        e = np.ascontiguousarray(np.stack([r[lo:hi] for r in self.roads], axis=1))
         RvT, const_v, ZgT, load_force = self.vehicles
-        rows = None
+        one_geometry = dofs.shape[1] == 1
         j = 0
         if lo == 0:  # step 0 is the initial state
             buf_q[0], buf_f[0] = cur, lam
             j = 1
         while j < m:
-            if not g.airborne.any():
-                j = kern.march_runs(
-                    j, m, cur, lam, buf_q, buf_f, self.D, self.kp, g.inverse, RvT, const_v,
-                    ZgT, g.h, g.a1, g.a0, dofs, w, bw, rw, e, s_inv, self.keep, load_force,
-                    self.uni, *self.scratch,
-                )  # fmt: skip
-                if j == m:
-                    break
-            if rows is None:  # this step by the numpy step: a wheel in tension or in flight
-                rows = g.rows(lo, hi)
-            g.step(cur, lam, *(a[j] for a in rows), e[j])
-            buf_q[j], buf_f[j] = cur, lam
+            j = kern.march_runs(
+                j, m, cur, lam, buf_q, buf_f, self.D, self.kp, self.inverse, RvT, const_v,
+                ZgT, self.HG, self.a1, self.a0, dofs, w, bw, rw, e, s_inv, self.keep,
+                load_force, self.uni, self.airborne, self.need, self.g, self.t, self.xv,
+                self.hd, self.hdd, self.rhs,
+            )  # fmt: skip
+            if j == m:
+                break
+            for b in np.flatnonzero(self.need):  # a wheel in tension or in flight
+                H = s_inv[j, 0 if one_geometry else b]
+                lam[b], self.active[b] = active_set_solve(H, self.rhs[b], self.free, self.active[b])
+                self.airborne[b] = not self.active[b].all()
+            kern.finish_step(
+                j, cur, lam, buf_q, buf_f, self.inverse, ZgT, self.a1, self.a0, dofs, w,
+                self.g, self.t, self.xv, self.hd, self.hdd,
+            )  # fmt: skip
             j += 1
 
 
@@ -662,5 +641,4 @@ def _stepper(sh: _Shared, B: int, nb: int, n: int, n_w: int, uni: np.ndarray, fr
         np.multiply(q1, a0, out=cur[:, 2])  # q̈₁ = a0 q₁ + g
         cur[:, 2] += hdd
 
-    step.airborne = airborne  # the runs with a wheel in flight (read by the caller)
     return step
