@@ -163,6 +163,50 @@ def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):
     assert not heavy, f"vbi run -o imported {heavy}"
 
 
+def _run_process(args: list[str], cwd: Path, env: dict | None = None) -> dict:
+    """Run ``python -m vbi ARGS`` (``vbi.cli.main()`` as the process's entry) in a fresh
+    interpreter; its exit status and the state it left the collector and environment in."""
+    code = textwrap.dedent(
+        f"""
+        import contextlib, gc, io, json, os, runpy, sys
+        sys.argv = {["vbi", *args]!r}
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            try:
+                runpy.run_module("vbi", run_name="__main__")
+            except SystemExit as exc:
+                status = exc.code
+        print(json.dumps({{"status": status, "enabled": gc.isenabled(),
+                          "frozen": gc.get_freeze_count(),
+                          "plugins": os.environ.get("PYDANTIC_DISABLE_PLUGINS")}}))
+        """
+    )
+    base = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    env = {**base, **(env or {}), "PYTHONPATH": str(ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_the_vbi_process_pauses_the_collector_for_its_start_up(case_dir):
+    """``vbi run`` (main as the process's entry) collects no garbage while it imports and
+    reads the case, then resumes the collector with what start-up made frozen; and pydantic
+    looks for no plugins unless the user asks."""
+    result = _run_process(["run", "case.yaml", "--no-output", "--json"], case_dir)
+    assert result["status"] == 0 and result["enabled"] and result["plugins"] == "__all__"
+    assert result["frozen"] > 10_000
+    failed = _run_process(["run", "missing.yaml", "--no-output"], case_dir)
+    assert failed["status"] == 1 and failed["enabled"]
+    other = _run_process(["list", "bridges"], case_dir, env={"PYDANTIC_DISABLE_PLUGINS": ""})
+    assert other["status"] == 0 and other["enabled"] and other["plugins"] == ""
+
+
+def test_main_called_with_arguments_leaves_the_collector_alone(case_dir):
+    after = "import gc\nprint(gc.isenabled(), gc.get_freeze_count())"
+    result = _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
+    assert result["status"] == 0 and result["after"].split() == ["True", "0"]
+
+
 def test_version_registers_no_command(case_dir):
     code = (
         "import contextlib, io, sys\n"

@@ -11,6 +11,7 @@ Results and paths go to stdout, logs and progress to stderr. Exit status: 0 ok,
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import importlib.util
 import os
@@ -89,6 +90,37 @@ def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
         setattr(sys.modules[parent], child, module)
 
 
+#: The environment a ``vbi`` process gives pydantic, unless the user set it: no search of every
+#: installed distribution's entry points for pydantic plugins (~7 ms of a ``vbi run``), which
+#: would only observe the validation of vbi's own input models.
+PYDANTIC_ENVIRONMENT: dict[str, str] = {"PYDANTIC_DISABLE_PLUGINS": "__all__"}
+
+_collector = {"paused": False}
+
+
+def pause_collector() -> None:
+    """Pause the cyclic garbage collector for the start-up of the ``vbi`` process.
+
+    Start-up creates hundreds of thousands of long-lived objects (modules, classes, pydantic
+    schemas) and almost no garbage: the collections their allocations trigger (~35 ms of a
+    0.6 s ``vbi run``, most of it full collections over everything imported so far) find
+    nothing to free. :func:`end_of_startup` resumes it.
+    """
+    if gc.isenabled():
+        gc.disable()
+        _collector["paused"] = True
+
+
+def end_of_startup() -> None:
+    """Resume the collector paused by :func:`pause_collector` (else nothing): what start-up
+    made is moved to the collector's permanent generation (``gc.freeze``), so that later
+    collections do not walk it again."""
+    if _collector["paused"]:
+        _collector["paused"] = False
+        gc.freeze()
+        gc.enable()
+
+
 def build_parser(commands: Sequence[str] = COMMANDS) -> argparse.ArgumentParser:
     """The argument parser with the subcommands ``commands`` registered (default: all).
 
@@ -108,7 +140,25 @@ def build_parser(commands: Sequence[str] = COMMANDS) -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Called without ``argv`` (the ``vbi`` command, ``python -m vbi``: this process is the
+    command), it also pauses the garbage collector until the command's start-up is over
+    (:func:`pause_collector`) and keeps pydantic from looking for plugins
+    (:data:`PYDANTIC_ENVIRONMENT`). A command that sets ``starts_up=True`` on its parser calls
+    :func:`end_of_startup` itself once it has read its input; for the others it ends here.
+    """
+    if argv is None:
+        pause_collector()
+        for name, value in PYDANTIC_ENVIRONMENT.items():
+            os.environ.setdefault(name, value)
+    try:
+        return _main(argv)
+    finally:
+        end_of_startup()
+
+
+def _main(argv: Sequence[str] | None) -> int:
     single_threaded_blas()
     defer_numpy_tools()
     import numpy as np
@@ -125,6 +175,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     from vbi.limits import recording_inputs
 
+    if not getattr(args, "starts_up", False):
+        end_of_startup()
     try:
         # what a command reads it never writes (vbi.io.atomic); a non-finite result is an
         # error of its own, once

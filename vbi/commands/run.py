@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="override a case key, e.g. --set vehicles[0].speed=25 (repeatable)",
     )
     p.add_argument("--coupling", metavar="METHOD", help="override solver.coupling")
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, starts_up=True)  # ends the start-up after reading the case
 
 
 def output_path(args: argparse.Namespace, case) -> Path | None:
@@ -169,10 +169,12 @@ def print_summary(summary: dict, out: Path | None) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from vbi.checks import load_case
+    from vbi.cli import end_of_startup
     from vbi.limits import recording_inputs
 
     with recording_inputs() as inputs:
         case = load_case(args.case, args.overrides)
+        end_of_startup()  # the modules, models and specs of a run are made
         out = output_path(args, case)
         if out is None:
             return _run(args, case, out)
