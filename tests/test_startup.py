@@ -42,6 +42,10 @@ NEVER = (
     "numpy.f2py.crackfortran",
     "numpy.f2py.f2py2e",
     "numpy.testing._private.utils",
+    "numpy.ctypeslib",
+    "numpy.strings",
+    "numpy.char",
+    "numpy.rec",
     "unittest",
     "scipy.signal",
     "scipy.stats",
@@ -117,7 +121,9 @@ def quiet_run(case_dir) -> dict:
         "numpy.testing.assert_allclose(numpy.ones(2), [1.0, 1.0])\n"
         "print(type(numpy.testing).__name__, numpy.testing.assert_allclose.__module__)\n"
         "from threadpoolctl import threadpool_info\n"
-        "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))"
+        "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))\n"
+        "print(numpy.char.upper(['a'])[0], numpy.strings.lower(['B'])[0],\n"
+        "      numpy.rec.fromarrays([[1, 2]]).shape[0], numpy.ctypeslib.as_array.__module__)"
     )
     return _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
 
@@ -137,8 +143,11 @@ def test_run_registers_only_its_own_subcommand(quiet_run):
 
 
 def test_deferred_numpy_tools_work_when_used(quiet_run):
-    """numpy.testing, deferred at start-up, is the real module once code uses it."""
+    """numpy.testing (and char, strings, rec, ctypeslib), deferred at start-up, is the real
+    module once code uses it."""
     assert quiet_run["after"].splitlines()[0].split() == ["module", "numpy.testing._private.utils"]
+    tools = quiet_run["after"].splitlines()[2].split()
+    assert tools == ["A", "b", "2", "numpy.ctypeslib"]
 
 
 def test_run_uses_one_blas_thread(quiet_run):

@@ -58,10 +58,19 @@ def single_threaded_blas() -> None:
         os.environ.setdefault(name, value)
 
 
-#: NumPy's tool submodules that no command uses. SciPy's bundled array-API layer reads every
+#: NumPy's submodules that no command uses. SciPy's bundled array-API layer reads every
 #: public name of ``numpy`` when scipy.sparse or scipy.linalg is first imported, which
-#: imports these (numpy.f2py alone is ~0.06 s of a 0.5 s ``vbi run``).
-DEFERRED_NUMPY_MODULES: tuple[str, ...] = ("numpy.f2py", "numpy.testing")
+#: imports these (numpy.f2py alone is ~0.06 s of a 0.5 s ``vbi run``; the last four ~2 ms).
+#: (numpy.random, numpy.ma and numpy.polynomial are not among them: SciPy, ``np.unique`` and
+#: the beam's recovery use them at once.)
+DEFERRED_NUMPY_MODULES: tuple[str, ...] = (
+    "numpy.f2py",
+    "numpy.testing",
+    "numpy.ctypeslib",
+    "numpy.strings",
+    "numpy.char",
+    "numpy.rec",
+)
 
 
 def defer_numpy_tools(names: Sequence[str] = DEFERRED_NUMPY_MODULES) -> None:
