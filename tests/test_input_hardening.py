@@ -215,6 +215,35 @@ def test_yaml_values_vbi_does_not_read(text, expected):
     assert "<unicode string>" not in str(exc.value) and "\n" not in str(exc.value)
 
 
+@pytest.mark.parametrize(
+    ("text", "character", "line"),
+    [("a: é\x07", "'\\x07'", 1), ("a: González\nb: \x85ok\nc: \ufffe", "'\\ufffe'", 3)],
+)
+def test_characters_yaml_does_not_allow_beside_non_ascii_text(text, character, line):
+    """A file beyond ASCII is checked by vbi's reader (vbi.config.documents._Reader)."""
+    with pytest.raises(InputError) as exc:
+        parse_yaml(text, "f.yaml")
+    assert f"unacceptable character {character} (special characters are not allowed)" in str(
+        exc.value
+    )
+    assert f"(line {line})" in str(exc.value)
+
+
+def test_vbi_reader_refuses_exactly_what_ruamel_refuses():
+    """The refused set, written directly, matches the complement of what ruamel allows at
+    every code point."""
+    import sys
+
+    from ruamel.yaml.reader import Reader
+
+    from vbi.config.documents import _Reader
+
+    every = "".join(chr(c) for c in range(sys.maxunicode + 1))
+    theirs = [m.start() for m in Reader.NON_PRINTABLE.finditer(every)]
+    assert [m.start() for m in _Reader.NON_PRINTABLE.finditer(every)] == theirs
+    assert len(theirs) == 32 - 3 + 33 - 1 + 2048 + 2
+
+
 def test_yaml_values_kept():
     doc = parse_yaml("a: 2026-01-01\nb: !!str 3\nc: !!omap [{x: 1}]\n", "f.yaml")
     assert doc.data == {"a": "2026-01-01", "b": "3", "c": {"x": 1}}

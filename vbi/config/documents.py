@@ -16,7 +16,8 @@ from ruamel.yaml.comments import CommentedMap, CommentedSeq, TaggedScalar
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 from ruamel.yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent
 from ruamel.yaml.parser import RoundTripParser
-from ruamel.yaml.reader import ReaderError
+from ruamel.yaml.reader import Reader, ReaderError
+from ruamel.yaml.util import RegExp
 
 from vbi.errors import InputError, Problem
 from vbi.limits import LIMITS, limit, over_limit, read_input_text
@@ -226,6 +227,21 @@ class _LimitedParser(RoundTripParser):
         return event
 
 
+class _Reader(Reader):
+    """ruamel's reader, with its check for characters YAML does not allow written as the set
+    it refuses instead of the complement of the set it allows.
+
+    The two match the same characters (the C0 controls but tab, line feed and carriage
+    return; DEL and the C1 controls but NEL; surrogates; U+FFFE and U+FFFF), but ruamel's
+    pattern takes ~10 ms to compile, once in every process that reads a file with a
+    character beyond ASCII (a bundled vehicle's source: "González"); this one ~1 ms.
+    """
+
+    NON_PRINTABLE = RegExp(
+        "[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x84\x86-\x9f\ud800-\udfff\ufffe\uffff]"
+    )
+
+
 def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> Document:
     """Parse YAML 1.2 text into a :class:`Document`; syntax errors become :class:`InputError`.
 
@@ -234,6 +250,7 @@ def parse_yaml(text: str, source: str = "<input>", path: Path | None = None) -> 
     "billion laughs" document is refused before it is expanded.
     """
     yaml = YAML(typ="rt")
+    yaml.Reader = _Reader
     yaml.Parser = _LimitedParser
     yaml.allow_duplicate_keys = False
     try:
