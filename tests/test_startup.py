@@ -123,7 +123,9 @@ def quiet_run(case_dir) -> dict:
         "from threadpoolctl import threadpool_info\n"
         "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))\n"
         "print(numpy.char.upper(['a'])[0], numpy.strings.lower(['B'])[0],\n"
-        "      numpy.rec.fromarrays([[1, 2]]).shape[0], numpy.ctypeslib.as_array.__module__)"
+        "      numpy.rec.fromarrays([[1, 2]]).shape[0], numpy.ctypeslib.as_array.__module__)\n"
+        "from vbi.input import road\n"
+        "print(*sorted(road._MADE), *sorted(road._MADE['roads']))"
     )
     return _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
 
@@ -148,6 +150,11 @@ def test_deferred_numpy_tools_work_when_used(quiet_run):
     assert quiet_run["after"].splitlines()[0].split() == ["module", "numpy.testing._private.utils"]
     tools = quiet_run["after"].splitlines()[2].split()
     assert tools == ["A", "b", "2", "numpy.ctypeslib"]
+
+
+def test_run_makes_only_the_road_form_it_reads(quiet_run):
+    """Of the ~20 road-form models, a smooth road's run makes its own (vbi.input.road)."""
+    assert quiet_run["after"].splitlines()[3].split() == ["roads", "smooth"]
 
 
 def test_run_uses_one_blas_thread(quiet_run):

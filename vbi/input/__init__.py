@@ -26,7 +26,6 @@ from vbi.input.road import (
     ComponentsRoad,
     RoadSpec,
     TrackSpec,
-    TwoTrackRoad,
     check_files,
     road_spec_from,
 )
@@ -107,4 +106,8 @@ def __getattr__(name: str):
         from vbi.input import bridge_kinds
 
         return bridge_kinds.BridgeSpec
+    if name == "TwoTrackRoad":  # made on first use (vbi.input.road)
+        from vbi.input import road
+
+        return road.TwoTrackRoad
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

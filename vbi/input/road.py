@@ -27,6 +27,7 @@ the form's own model, for the best messages.
 from __future__ import annotations
 
 import difflib
+import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Annotated, Any, Literal, Union
@@ -56,13 +57,13 @@ from vbi.measured import read_profile_csv, resolve_path
 from vbi.spec import Spec, bad
 
 __all__ = [
-    "ROAD_FORMS",
+    "ROAD_FORMS",  # noqa: F822  (made on first use: __getattr__)
     "ComponentsRoad",
     "ComponentsTrack",
     "RoadSpec",
     "TrackPlan",
     "TrackSpec",
-    "TwoTrackRoad",
+    "TwoTrackRoad",  # noqa: F822
     "check_document",
     "check_files",
     "road_spec_from",
@@ -131,7 +132,7 @@ class TrackSpec(Spec):
         if isinstance(data, Mapping) and "components" in data:
             return ComponentsTrack.model_validate(data)
         tag = _ProfileTag.model_validate(data)
-        return _SINGLE_TRACKS[tag.profile].model_validate(data)
+        return _single_tracks()[tag.profile].model_validate(data)
 
     def plan(self, prefix: KeyPath = ()) -> TrackPlan:
         """The track's components with their key paths (from ``prefix``) and envelope."""
@@ -149,27 +150,30 @@ class ComponentsTrack(TrackSpec):
         return TrackPlan(items, self.envelope)
 
 
-_SINGLE_TRACKS: dict[str, type[TrackSpec]] = {
-    name: create_model(
-        f"{model.__name__.removesuffix('Spec')}Track",
-        __base__=(model, TrackSpec),
-        __module__=__name__,
-        envelope=(EnvelopeSpec | None, None),
-    )
-    for name, model in COMPONENTS.items()
-}
+#: The models made on first use (a model of each single-profile form, the two-track road):
+#: a run needs one or two of the ~20, and each costs ~0.4 ms to make.
+_MADE: dict[str, Any] = {}
+_MAKING = threading.RLock()
+
+
+def _single_tracks() -> dict[str, type[TrackSpec]]:
+    """A track of one profile of each type (``{profile: TYPE, ..., envelope}``), by type."""
+    with _MAKING:
+        if "tracks" not in _MADE:
+            _MADE["tracks"] = {
+                name: create_model(
+                    f"{model.__name__.removesuffix('Spec')}Track",
+                    __base__=(model, TrackSpec),
+                    __module__=__name__,
+                    envelope=(EnvelopeSpec | None, None),
+                )
+                for name, model in COMPONENTS.items()
+            }
+        return _MADE["tracks"]
 
 
 def _track(value: Any, handler) -> Any:
     return TrackSpec.model_validate(value)
-
-
-#: ``left:`` / ``right:``: dispatched by :class:`TrackSpec` (the union is for introspection,
-#: so that messages can name missing keys and suggest misspelt ones).
-TrackItem = Annotated[
-    Union[(ComponentsTrack, *_SINGLE_TRACKS.values())],
-    WrapValidator(_track),
-]
 
 
 # --------------------------------------------------------------------------- roads
@@ -232,15 +236,12 @@ class ComponentsRoad(RoadSpec):
         return (TrackPlan(items, self.envelope),)
 
 
-class TwoTrackRoad(RoadSpec):
-    """A road with separately given left and right tracks."""
-
-    left: TrackItem
-    right: TrackItem
-    envelope: EnvelopeSpec | None = None
+class _TwoTracks(RoadSpec):
+    """The checks and plans of :class:`TwoTrackRoad`, whose fields (typed with every track
+    form) :func:`_two_track_road` adds when it is first used."""
 
     @model_validator(mode="after")
-    def _one_envelope(self) -> TwoTrackRoad:
+    def _one_envelope(self) -> RoadSpec:
         if self.envelope is not None and any(
             getattr(t, "envelope", None) is not None for t in (self.left, self.right)
         ):
@@ -263,19 +264,57 @@ class TwoTrackRoad(RoadSpec):
         return tuple(plans)
 
 
-_SINGLE_ROADS: dict[str, type[RoadSpec]] = {
-    name: create_model(
-        f"{model.__name__.removesuffix('Spec')}Road",
-        __base__=(model, RoadSpec),
-        __module__=__name__,
-        envelope=(EnvelopeSpec | None, None),
-        coherence=(CoherenceSpec | None, None),
-    )
-    for name, model in COMPONENTS.items()
-}
+def _two_track_road() -> type[RoadSpec]:
+    """:class:`TwoTrackRoad`, made on first use."""
+    with _MAKING:
+        if "two" not in _MADE:
+            # ``left:`` / ``right:``: dispatched by :class:`TrackSpec` (the union is for
+            # introspection, so that messages can name missing keys and suggest misspelt ones)
+            item = Annotated[
+                Union[(ComponentsTrack, *_single_tracks().values())],
+                WrapValidator(_track),
+            ]
+            _MADE["two"] = create_model(
+                "TwoTrackRoad",
+                __base__=_TwoTracks,
+                __module__=__name__,
+                __doc__="A road with separately given left and right tracks.",
+                left=(item, ...),
+                right=(item, ...),
+                envelope=(EnvelopeSpec | None, None),
+            )
+        return _MADE["two"]
 
-#: Every form a road mapping may take (one profile of each type, components, two tracks).
-ROAD_FORMS: tuple[type[RoadSpec], ...] = (*_SINGLE_ROADS.values(), ComponentsRoad, TwoTrackRoad)
+
+def _single_road(name: str) -> type[RoadSpec]:
+    """The form of a road of one profile of type ``name`` (``{profile: TYPE, ...}``)."""
+    with _MAKING:
+        roads = _MADE.setdefault("roads", {})
+        if name not in roads:
+            model = COMPONENTS[name]
+            roads[name] = create_model(
+                f"{model.__name__.removesuffix('Spec')}Road",
+                __base__=(model, RoadSpec),
+                __module__=__name__,
+                envelope=(EnvelopeSpec | None, None),
+                coherence=(CoherenceSpec | None, None),
+            )
+        return roads[name]
+
+
+def road_forms() -> tuple[type[RoadSpec], ...]:
+    """Every form a road mapping may take (one profile of each type, components, two
+    tracks), all made."""
+    return (*(_single_road(name) for name in COMPONENTS), ComponentsRoad, _two_track_road())
+
+
+def __getattr__(name: str) -> Any:
+    if name == "TwoTrackRoad":
+        return _two_track_road()
+    if name == "ROAD_FORMS":  # every form (made on first use)
+        return road_forms()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 _NO_FORM = (
     "expected 'profile: TYPE' (" + ", ".join(_NAMES) + "), 'components: [...]', "
@@ -288,10 +327,11 @@ def road_form(data: Any) -> type[RoadSpec] | None:
     if not isinstance(data, Mapping):
         return None
     if "left" in data or "right" in data:
-        return TwoTrackRoad
+        return _two_track_road()
     if "components" in data:
         return ComponentsRoad
-    return _SINGLE_ROADS.get(data.get("profile")) if isinstance(data.get("profile"), str) else None
+    profile = data.get("profile")
+    return _single_road(profile) if isinstance(profile, str) and profile in COMPONENTS else None
 
 
 # --------------------------------------------------------------------------- documents
