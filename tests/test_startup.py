@@ -42,6 +42,10 @@ NEVER = (
     "numpy.f2py.crackfortran",
     "numpy.f2py.f2py2e",
     "numpy.testing._private.utils",
+    "numpy.ctypeslib",
+    "numpy.strings",
+    "numpy.char",
+    "numpy.rec",
     "unittest",
     "scipy.signal",
     "scipy.stats",
@@ -117,7 +121,11 @@ def quiet_run(case_dir) -> dict:
         "numpy.testing.assert_allclose(numpy.ones(2), [1.0, 1.0])\n"
         "print(type(numpy.testing).__name__, numpy.testing.assert_allclose.__module__)\n"
         "from threadpoolctl import threadpool_info\n"
-        "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))"
+        "print(*sorted({i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}))\n"
+        "print(numpy.char.upper(['a'])[0], numpy.strings.lower(['B'])[0],\n"
+        "      numpy.rec.fromarrays([[1, 2]]).shape[0], numpy.ctypeslib.as_array.__module__)\n"
+        "from vbi.input import road\n"
+        "print(*sorted(road._MADE), *sorted(road._MADE['roads']))"
     )
     return _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
 
@@ -137,8 +145,16 @@ def test_run_registers_only_its_own_subcommand(quiet_run):
 
 
 def test_deferred_numpy_tools_work_when_used(quiet_run):
-    """numpy.testing, deferred at start-up, is the real module once code uses it."""
+    """numpy.testing (and char, strings, rec, ctypeslib), deferred at start-up, is the real
+    module once code uses it."""
     assert quiet_run["after"].splitlines()[0].split() == ["module", "numpy.testing._private.utils"]
+    tools = quiet_run["after"].splitlines()[2].split()
+    assert tools == ["A", "b", "2", "numpy.ctypeslib"]
+
+
+def test_run_makes_only_the_road_form_it_reads(quiet_run):
+    """Of the ~20 road-form models, a smooth road's run makes its own (vbi.input.road)."""
+    assert quiet_run["after"].splitlines()[3].split() == ["roads", "smooth"]
 
 
 def test_run_uses_one_blas_thread(quiet_run):
@@ -161,6 +177,50 @@ def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):
     assert set(WITH_OUTPUT) <= loaded
     heavy = [m for m in NEVER if m in loaded]
     assert not heavy, f"vbi run -o imported {heavy}"
+
+
+def _run_process(args: list[str], cwd: Path, env: dict | None = None) -> dict:
+    """Run ``python -m vbi ARGS`` (``vbi.cli.main()`` as the process's entry) in a fresh
+    interpreter; its exit status and the state it left the collector and environment in."""
+    code = textwrap.dedent(
+        f"""
+        import contextlib, gc, io, json, os, runpy, sys
+        sys.argv = {["vbi", *args]!r}
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            try:
+                runpy.run_module("vbi", run_name="__main__")
+            except SystemExit as exc:
+                status = exc.code
+        print(json.dumps({{"status": status, "enabled": gc.isenabled(),
+                          "frozen": gc.get_freeze_count(),
+                          "plugins": os.environ.get("PYDANTIC_DISABLE_PLUGINS")}}))
+        """
+    )
+    base = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    env = {**base, **(env or {}), "PYTHONPATH": str(ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=cwd, env=env, capture_output=True, text=True, check=True
+    )
+    return json.loads(out.stdout.splitlines()[-1])
+
+
+def test_the_vbi_process_pauses_the_collector_for_its_start_up(case_dir):
+    """``vbi run`` (main as the process's entry) collects no garbage while it imports and
+    reads the case, then resumes the collector with what start-up made frozen; and pydantic
+    looks for no plugins unless the user asks."""
+    result = _run_process(["run", "case.yaml", "--no-output", "--json"], case_dir)
+    assert result["status"] == 0 and result["enabled"] and result["plugins"] == "__all__"
+    assert result["frozen"] > 10_000
+    failed = _run_process(["run", "missing.yaml", "--no-output"], case_dir)
+    assert failed["status"] == 1 and failed["enabled"]
+    other = _run_process(["list", "bridges"], case_dir, env={"PYDANTIC_DISABLE_PLUGINS": ""})
+    assert other["status"] == 0 and other["enabled"] and other["plugins"] == ""
+
+
+def test_main_called_with_arguments_leaves_the_collector_alone(case_dir):
+    after = "import gc\nprint(gc.isenabled(), gc.get_freeze_count())"
+    result = _run_cli(["run", "case.yaml", "--no-output", "--json"], case_dir, after=after)
+    assert result["status"] == 0 and result["after"].split() == ["True", "0"]
 
 
 def test_version_registers_no_command(case_dir):
