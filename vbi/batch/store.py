@@ -222,6 +222,7 @@ class StudyStore:
         self.done: set[int] = set(file["runs/index"][: self.rows].tolist())
         self.journalled: set[int] = set(self.done)  # done, or safe in the journal
         self._dirty = False  # an HDF5 write begun and not finished
+        self._tables: list[h5py.Dataset] | None = None  # the row table's datasets, kept
         self._clean_histories = True  # stale temporaries in the histories folder not yet removed
 
     # ------------------------------------------------------------------ opening
@@ -314,11 +315,13 @@ class StudyStore:
             self._dirty = True  # until the HDF5 rows are in: a failure leaves them to the journal
             size = self.journal.write({"row": _encode(r)} for r in records)
             self.journalled.update(o.index for o in fresh)
+            if self._tables is None:  # (walking the file's tree costs ~10 ms a batch)
+                self._tables = _datasets(self.file["runs"])
             # HDF5 may crash on a full disk: check first (the rows are safe in the journal)
-            ensure_space(
-                self.path.parent, 4 * size + (16 << 10) * len(_datasets(self.file)), self.path
-            )
-            self.rows = _write_rows(self.file, records, self.rows, self.keep)
+            ensure_space(self.path.parent, 4 * size + (16 << 10) * len(self._tables), self.path)
+            if _new_sensors(self.file["runs/sensors"], records):
+                self._tables = None  # new sensor columns: _write_rows makes them
+            self.rows = _write_rows(self.file, records, self.rows, self.keep, self._tables)
             self._dirty = False
             self.done.update(o.index for o in fresh)
 
@@ -447,12 +450,28 @@ def _npy(value: Any) -> str:
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
-def _write_rows(f: h5py.File, records: Sequence[dict], lo: int, keep: str) -> int:
+def _new_sensors(group: h5py.Group, records: Sequence[dict]) -> bool:
+    """Whether :func:`_sensor_columns` will make columns for ``records``: a sensor, or a
+    column of one, not in ``group`` yet."""
+    for key in {_h5name(name) for r in records for name in r["sensors"]}:
+        if key not in group or any(col not in group[key] for col in _SENSOR):
+            return True
+    return False
+
+
+def _write_rows(
+    f: h5py.File,
+    records: Sequence[dict],
+    lo: int,
+    keep: str,
+    tables: Sequence[h5py.Dataset] | None = None,
+) -> int:
     """Append ``records`` to the table of ``f`` after its ``lo`` rows, raise ``rows``, flush;
-    the new row count."""
+    the new row count. ``tables``: the table's datasets when the caller keeps them (else
+    found by walking the file)."""
     runs = f["runs"]
     hi = lo + len(records)
-    for ds in _datasets(runs):
+    for ds in _datasets(runs) if tables is None else tables:
         ds.resize((hi,))
     for name in _COLUMNS:
         runs[name][lo:hi] = [r[name] for r in records]
