@@ -22,7 +22,7 @@ from vbi.batch.executors import TLSFiles, check_scheduler, open_pool
 from vbi.batch.seeds import fresh_entropy
 from vbi.batch.store import StudyStore, stale_files
 from vbi.batch.study import Study
-from vbi.batch.worker import KEEP, MAX_GROUP, MAX_ROAD_GROUP, Outcome, RunTask, run_batch
+from vbi.batch.worker import KEEP, MAX_GROUP, Outcome, RunTask, road_group_limit, run_batch
 from vbi.errors import InputError, Problem
 from vbi.io.lock import output_lock
 
@@ -248,7 +248,7 @@ def _run_locked(study: Study, out: Path, options: dict, notes: tuple[str, ...]) 
             description = pool.description
             share = math.ceil(len(pending) / (4 * pool.workers))  # 4 batches a worker
             size = batch_size or max(1, min(MAX_GROUP, share))
-            road_size = batch_size or max(1, min(MAX_ROAD_GROUP, share))
+            road_size = batch_size or max(1, min(road_group_limit(), share))
             if on_start is not None:
                 on_start(len(pending), before, description)
 

@@ -34,6 +34,18 @@ MAX_GROUP = 32
 #: Most runs marched in one lockstep group of runs that differ in their road only (they
 #: share every per-step operator: the cost per run and step is a share of a few products).
 MAX_ROAD_GROUP = 128
+#: The same with the compiled step (:mod:`vbi.coupling.lockstep_kernel`), whose cost per
+#: run-step does not fall with the group's size (11.2 and 11.4 ms of CPU a run in groups of
+#: 128 and 64): smaller groups keep a worker, numba's ~120 MB included, near 370 MiB.
+MAX_ROAD_GROUP_COMPILED = 64
+
+
+def road_group_limit() -> int:
+    """:data:`MAX_ROAD_GROUP`, or :data:`MAX_ROAD_GROUP_COMPILED` where the lockstep step is
+    compiled (:func:`vbi.jit.enabled`)."""
+    from vbi import jit
+
+    return MAX_ROAD_GROUP_COMPILED if jit.enabled() else MAX_ROAD_GROUP
 
 
 @dataclass(frozen=True)
@@ -194,7 +206,7 @@ def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list
 
     Runs that also share their vehicles and wheel geometry (the same arrays: equal motions on
     one bridge model, :func:`vbi.contact.contact_history`) form groups of their own of up to
-    :data:`MAX_ROAD_GROUP` runs; the others (traffic events: each its own trucks) are grouped
+    :func:`road_group_limit` runs; the others (traffic events: each its own trucks) are grouped
     by length, each with its own vehicle blocks.
     """
     from vbi.coupling.lockstep import shape_fingerprint, system_fingerprint
@@ -213,7 +225,7 @@ def _groups(items: list, keep: str, max_bytes: int, max_group: int) -> list[list
             if len(shared) < 2:
                 rest.extend(shared)
                 continue
-            groups.extend(_cut(shared, keep, max_bytes, max(max_group, MAX_ROAD_GROUP)))
+            groups.extend(_cut(shared, keep, max_bytes, max(max_group, road_group_limit())))
         rest.sort(key=lambda it: len(it[1].contact.t))
         groups.extend(_cut(rest, keep, max_bytes, max_group))
     return groups
