@@ -438,15 +438,21 @@ def _road(case: Case, models, motions, t_end: float, length: float, seed):
     lo, hi = _wheel_range(models, motions, t_end)
     n_tracks = 2 if any(m.dimensions == 3 for m in models) else 1
     extent = RoadExtent(lo - 1.0, hi + 1.0, 0.0, length, n_tracks)
-    n_lanes = max(v.road_lane for v in case.vehicles)
+    used = {v.road_lane for v in case.vehicles}
+    n_lanes = max(used)
     try:
-        road = build_lane_road(case.road, extent, n_lanes, seed=seed, base_dir=doc.base_dir)
+        road = build_lane_road(
+            case.road, extent, n_lanes, seed=seed, base_dir=doc.base_dir, lanes=used
+        )
     except InputError as exc:  # name the case key too: the road a case asked for
         raise InputError(
             doc.problem(("road",), f"cannot build the road: {p}") for p in exc.problems
         ) from None
     probe = np.linspace(extent.x_start, extent.x_end, 2001)
-    rough = any(np.any(road.elevation(probe, k) != 0) for k in range(road.n_tracks))
+    per_lane = road.tracks_per_lane or road.n_tracks
+    # the tracks of the lanes with wheels first: the others are built only if these are smooth
+    tracks = sorted(range(road.n_tracks), key=lambda k: k // per_lane + 1 not in used)
+    rough = any(np.any(road.elevation(probe, k) != 0) for k in tracks)
     return road, rough
 
 

@@ -77,9 +77,10 @@ def effective_matrices(system: CoupledSystem) -> EffectiveMatrices:
     update = np.array(
         [[HG[0, 0], HG[0, 1], HG[0, 2], -HG[0, 0]], [HG[1, 0], HG[1, 1], HG[1, 2], -HG[1, 0]]]
     )
+    Khat_b, P_b = _bridge_effective(nm, Mb, Cb, Kb)
     return EffectiveMatrices(
-        Khat_b=nm.effective(Mb, Cb, Kb).tocsc(),
-        P_b=tuple(p.tocsr() for p in nm.blocks(Mb, Cb, Kb)),
+        Khat_b=Khat_b,
+        P_b=P_b,
         Khat_v=nm.effective(system.Mv, system.Cv, system.Kv),
         P_v=nm.blocks(system.Mv, system.Cv, system.Kv),
         Khat_v_tyres=nm.effective(system.Mv, system.Cv_tyres, system.Kv_tyres),
@@ -87,6 +88,31 @@ def effective_matrices(system: CoupledSystem) -> EffectiveMatrices:
         HG=HG,
         update=update,
     )
+
+
+def _bridge_effective(nm, Mb, Cb, Kb) -> tuple:
+    """K̂_b (CSC) and the predictor blocks P_b (CSR) of the bridge, shared by the systems
+    that hold the same bridge matrices (:func:`vbi.coupling.system.assemble_system` gives
+    every system of one bridge model the same objects) at the same Newmark constants;
+    their arrays are read-only."""
+    # the constants derive from these five alone
+    key = (id(Mb), id(Cb), id(Kb), type(nm), nm.dt, nm.gamma, nm.beta, nm.alpha_m, nm.alpha_f)
+    hit = _BRIDGE_EFFECTIVE.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], (Mb, Cb, Kb), strict=True)):
+        return hit[1]
+    out = (nm.effective(Mb, Cb, Kb).tocsc(), tuple(p.tocsr() for p in nm.blocks(Mb, Cb, Kb)))
+    for m in (out[0], *out[1]):
+        for part in (m.data, m.indices, m.indptr):
+            part.flags.writeable = False
+    if len(_BRIDGE_EFFECTIVE) >= 8:
+        del _BRIDGE_EFFECTIVE[next(iter(_BRIDGE_EFFECTIVE))]
+    _BRIDGE_EFFECTIVE[key] = ((Mb, Cb, Kb), out)
+    return out
+
+
+#: The bridge parts of the last effective matrices built, by the bridge matrices' identity
+#: (held) and the Newmark constants.
+_BRIDGE_EFFECTIVE: dict = {}
 
 
 def contact_load(system: CoupledSystem, k: int, lam: np.ndarray) -> np.ndarray:

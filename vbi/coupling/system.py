@@ -195,6 +195,27 @@ def assemble_system(
 _BLOCKS: dict = {}
 
 
+def _bridge_blocks(bridge) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
+    """M, C, K of ``bridge`` as CSC matrices, the same objects (read-only) for every system
+    of one bridge model: runs with their own vehicles (traffic events) share them, and
+    what is built of them alone (:func:`vbi.coupling.effective.effective_matrices`)."""
+    hit = _BRIDGE_BLOCKS.get(id(bridge))
+    if hit is None or hit[0] is not bridge:
+        mats = tuple(sp.csc_matrix(m) for m in (bridge.M, bridge.C, bridge.K))
+        for m in mats:
+            for part in (m.data, m.indices, m.indptr):
+                part.flags.writeable = False
+        if len(_BRIDGE_BLOCKS) >= 8:
+            del _BRIDGE_BLOCKS[next(iter(_BRIDGE_BLOCKS))]
+        hit = _BRIDGE_BLOCKS[id(bridge)] = (bridge, mats)
+    return hit[1]
+
+
+#: The CSC blocks of the last bridge models assembled, by the model's identity (held, so
+#: that the identity is not reused).
+_BRIDGE_BLOCKS: dict = {}
+
+
 def _constant_blocks(bridge, vehicles: Sequence, gravity: float) -> dict:
     sizes = [v.M.shape[0] for v in vehicles]
     nv = int(sum(sizes))
@@ -238,10 +259,11 @@ def _constant_blocks(bridge, vehicles: Sequence, gravity: float) -> dict:
         row += m
         col += n
     Mv = _block_diag([np.asarray(v.M, float) for v in vehicles], nv)
+    Mb, Cb, Kb = _bridge_blocks(bridge)
     blocks = dict(
-        Mb=sp.csc_matrix(bridge.M),
-        Cb=sp.csc_matrix(bridge.C),
-        Kb=sp.csc_matrix(bridge.K),
+        Mb=Mb,
+        Cb=Cb,
+        Kb=Kb,
         effective_solver=bridge.effective_solver,
         Mv=Mv,
         Cv=_block_diag(C0_blocks, nv),

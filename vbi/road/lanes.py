@@ -22,6 +22,7 @@ vehicle toward −x meets it from x = L down to 0, in its own direction of trave
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
@@ -54,12 +55,43 @@ def lane_track(lane: int, track: np.ndarray | int, tracks_per_lane: int) -> np.n
     return (lane - 1) * tracks_per_lane + np.asarray(track)
 
 
+class _Lane:
+    """The surfaces of one random road lane, built when one of them is first evaluated (the
+    same surfaces as built at once: a function of the spec, the extent and the lane's seed)."""
+
+    def __init__(self, spec: Any, extent: RoadExtent, entropy: int, base_dir) -> None:
+        self._args = (spec, extent, entropy, base_dir)
+        self._surfaces: tuple | None = None
+
+    def surface(self, track: int):
+        if self._surfaces is None:
+            self._surfaces = build_road(*self._args).surfaces
+        return self._surfaces[track]
+
+
+class _LaneTrack:
+    """Track ``track`` of a :class:`_Lane` (a :class:`~vbi.road.profiles.Surface`)."""
+
+    def __init__(self, lane: _Lane, track: int) -> None:
+        self._lane, self._track = lane, track
+
+    def elevation(self, x: np.ndarray) -> np.ndarray:
+        return self._lane.surface(self._track).elevation(x)
+
+    def slope(self, x: np.ndarray) -> np.ndarray:
+        return self._lane.surface(self._track).slope(x)
+
+    def integral(self, x: np.ndarray) -> np.ndarray:
+        return self._lane.surface(self._track).integral(x)
+
+
 def build_lane_road(
     spec: Any,
     extent: RoadExtent,
     n_lanes: int = 1,
     seed: int | np.random.SeedSequence | None = None,
     base_dir: str | Path | None = None,
+    lanes: Collection[int] | None = None,
 ) -> Road:
     """The road of ``spec`` over ``extent`` with ``n_lanes`` road lanes (module docstring).
 
@@ -73,29 +105,43 @@ def build_lane_road(
     seed : int or numpy.random.SeedSequence, optional
         Overrides the spec's seed (lane 1's).
     base_dir : str or Path, optional
+    lanes : collection of int, optional
+        The road lanes that carry wheels (None: all). The random surfaces of the others are
+        built only if they are evaluated (the same surfaces: a traffic event of one lane
+        does not generate the other lane's road).
 
     Returns
     -------
     Road
         ``n_lanes × extent.n_tracks`` tracks; its ``seed_entropy`` is lane 1's.
     """
-    first = build_road(spec, extent, seed=seed, base_dir=base_dir)
-    if n_lanes == 1:
-        return first
     if n_lanes < 1:
         raise ValueError(f"n_lanes must be >= 1, got {n_lanes}")
-    surfaces = list(first.surfaces)
+    if n_lanes == 1 or not spec.is_random or lanes is None or 1 in lanes:
+        first = build_road(spec, extent, seed=seed, base_dir=base_dir)
+        if n_lanes == 1:
+            return first
+        entropy, surfaces = first.seed_entropy, list(first.surfaces)
+    else:  # lane 1 carries no wheel: its surfaces when evaluated (build_road's entropy)
+        entropy = seed_entropy(seed if seed is not None else spec.seed)
+        surfaces = _lane_tracks(spec, extent, entropy, base_dir)
     for lane in range(2, n_lanes + 1):
-        if first.seed_entropy is None:  # deterministic: the same surface in every lane
-            surfaces += first.surfaces
-            continue
-        own = build_road(spec, extent, lane_entropy(first.seed_entropy, lane), base_dir)
-        surfaces += own.surfaces
+        if entropy is None:  # deterministic: the same surface in every lane
+            surfaces += surfaces[: extent.n_tracks]
+        elif lanes is None or lane in lanes:
+            surfaces += build_road(spec, extent, lane_entropy(entropy, lane), base_dir).surfaces
+        else:
+            surfaces += _lane_tracks(spec, extent, lane_entropy(entropy, lane), base_dir)
     return Road(
         len(surfaces),
-        first.x_start,
-        first.x_end,
-        first.seed_entropy,
+        extent.x_start,
+        extent.x_end,
+        entropy,
         tuple(surfaces),
         tracks_per_lane=extent.n_tracks,
     )
+
+
+def _lane_tracks(spec: Any, extent: RoadExtent, entropy: int, base_dir) -> list:
+    lane = _Lane(spec, extent, entropy, base_dir)
+    return [_LaneTrack(lane, t) for t in range(extent.n_tracks)]

@@ -56,6 +56,19 @@ def vehicle_model(data: dict):
     return build_vehicles(spec)[0]
 
 
+def _unchecked_model(data: dict):
+    """The model of a vehicle mapping validated by the input layer only: a class's parent
+    (checked whole with its model when the traffic file was read) at sampled spacings. The
+    scaled truck is checked whole in its event's case; a fit that fails here is redone on
+    :func:`vehicle_model`, whose checks then say why."""
+    from vbi.config import Document
+    from vbi.input import vehicle_spec_from
+    from vbi.vehicle import build_vehicles
+
+    with np.errstate(all="raise"):
+        return build_vehicles(vehicle_spec_from(Document(data, "<traffic fleet>")))[0]
+
+
 def axle_count(data: dict) -> int:
     """Number of axles of a vehicle mapping (its lead vehicle)."""
     kind = data.get("kind")
@@ -201,12 +214,15 @@ def scaled_vehicle(
     if kind in ("sprung-mass", "moving-mass"):
         data["mass"] = float(gross_weight / g)
         return data
-    model = vehicle_model(data)
     target = None if shares is None else gross_weight * np.asarray(shares, float)
     try:
-        weights, shifts = _fit(data, model, float(gross_weight), target, g)
-    except ValueError as exc:
-        raise InputError(Problem(name, (), str(exc))) from None
+        weights, shifts = _fit(data, _unchecked_model(data), float(gross_weight), target, g)
+    except Exception:  # what the model checks would say, or the fit's own refusal
+        model = vehicle_model(data)
+        try:
+            weights, shifts = _fit(data, model, float(gross_weight), target, g)
+        except ValueError as exc:
+            raise InputError(Problem(name, (), str(exc))) from None
     keys = ["tractor", "trailer"][: len(weights)]
     for key, weight, shift in zip(keys, weights, shifts, strict=True):
         body = data[key]

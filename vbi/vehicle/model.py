@@ -90,7 +90,8 @@ class VehicleModel:
     weights: np.ndarray
     offset: float = 0.0
     fixed_loads: np.ndarray | None = field(default=None)
-    #: static states by g (the model is immutable; a study builds it once per process)
+    #: static states by g, and the natural frequencies (the model is immutable; a study
+    #: builds it once per process)
     _statics: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -203,6 +204,13 @@ class VehicleModel:
 
         DOFs held by a rigid contact are fixed; a moving force or mass has none.
         """
+        if "frequencies" not in self._statics:  # the model is immutable: once
+            f = self._frequencies_hz()
+            f.flags.writeable = False
+            self._statics["frequencies"] = f
+        return self._statics["frequencies"].copy()
+
+    def _frequencies_hz(self) -> np.ndarray:
         free = self._free()
         if not free.any():
             return np.zeros(0)
