@@ -202,6 +202,29 @@ def sensor_operators(bridge, points: np.ndarray, quantities, skip=()) -> SensorO
 _OPERATORS: dict = {}
 
 
+def export_mesh(bridge):
+    """``bridge.export_mesh()``, once per bridge model of a process (models are immutable;
+    its arrays are read-only and shared by the results of the runs on it)."""
+    hit = _MESHES.get(id(bridge))
+    if hit is None or hit[0] is not bridge:
+        mesh = bridge.export_mesh()
+        arrays = [mesh.points, *(c for _, c in mesh.cells)]
+        if sp.issparse(mesh.deflection):
+            d = mesh.deflection
+            arrays += [getattr(d, k) for k in ("data", "indices", "indptr") if hasattr(d, k)]
+        for a in arrays:
+            if isinstance(a, np.ndarray):
+                a.flags.writeable = False
+        if len(_MESHES) >= 8:
+            del _MESHES[next(iter(_MESHES))]
+        hit = _MESHES[id(bridge)] = (bridge, mesh)
+    return hit[1]
+
+
+#: The export meshes of the last bridge models reduced, by the model's identity (held).
+_MESHES: dict = {}
+
+
 @dataclass(frozen=True)
 class LoadTable:
     """Wheel-force coefficients, one block per quantity, each as triplets in step order:
@@ -328,7 +351,7 @@ class Reducer:
                 shared[key] = sensor_operators(bridge, sensor_points(p.sensors), quantities, key[1])
             self.ops.append(shared[key])
         # the envelope along the bridge: every point of the export mesh
-        self.env_points = np.asarray(bridge.export_mesh().points)[:, :2]
+        self.env_points = np.asarray(export_mesh(bridge).points)[:, :2]
         self.env_ops = sensor_operators(
             bridge, self.env_points, tuple(q for q in quantities if q.envelope)
         )
@@ -597,7 +620,7 @@ class Reducer:
         force = self.force[b]
         unilateral = getattr(case.solver, "contact", "bilateral") == "unilateral"
         events = lift_off_events(c.t, force, c.on_bridge, c.x, airborne=unilateral)
-        mesh = bridge.export_mesh()
+        mesh = export_mesh(bridge)
         nb = self.nb
         if self.histories:
             u_out = self.bridge_out[b]

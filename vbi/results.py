@@ -433,13 +433,14 @@ class Results:
         iters = None
         if self.iterations is not None and len(self.iterations):
             iters = {"mean": float(np.mean(self.iterations)), "max": int(np.max(self.iterations))}
+        references = self.daf_references()
         return {
             "case": self.case_name,
             "coupling": self.coupling,
             "dt_s": self.dt,
             "steps": self.steps,
             "wall_s": self.wall_s,
-            "sensors": {s.name: s.summary(self.daf_references()) for s in self.sensors},
+            "sensors": {s.name: s.summary(references) for s in self.sensors},
             "wheels": self.wheel_summary(),
             "lift_off": bool(self.lift_off),
             "lift_off_events": [

@@ -40,18 +40,20 @@ def shape_functions(xi: np.ndarray, h: np.ndarray, derivative: int = 0) -> np.nd
     h = np.broadcast_to(np.asarray(h, dtype=float), xi.shape)
     one = np.ones_like(xi)
     if derivative == 0:
+        xi2, xi3 = xi**2, xi**3  # each power once (the same values as in every term)
         cols = (
-            1 - 3 * xi**2 + 2 * xi**3,
-            h * (xi - 2 * xi**2 + xi**3),
-            3 * xi**2 - 2 * xi**3,
-            h * (xi**3 - xi**2),
+            1 - 3 * xi2 + 2 * xi3,
+            h * (xi - 2 * xi2 + xi3),
+            3 * xi2 - 2 * xi3,
+            h * (xi3 - xi2),
         )
     elif derivative == 1:
+        xi2 = xi**2
         cols = (
-            (6 * xi**2 - 6 * xi) / h,
-            1 - 4 * xi + 3 * xi**2,
-            (6 * xi - 6 * xi**2) / h,
-            3 * xi**2 - 2 * xi,
+            (6 * xi2 - 6 * xi) / h,
+            1 - 4 * xi + 3 * xi2,
+            (6 * xi - 6 * xi2) / h,
+            3 * xi2 - 2 * xi,
         )
     elif derivative == 2:
         cols = (

@@ -226,7 +226,7 @@ class SplineProfile:
         return _evaluate(self._dr, x)
 
     def integral(self, x: np.ndarray) -> np.ndarray:
-        return self._F(x)
+        return _evaluate(self._F, x)
 
 
 #: Interval indices and powers of the local coordinate for the last query points seen on
