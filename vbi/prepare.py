@@ -448,17 +448,23 @@ def _road(case: Case, models, motions, t_end: float, length: float, seed):
         raise InputError(
             doc.problem(("road",), f"cannot build the road: {p}") for p in exc.problems
         ) from None
-    probe = np.linspace(extent.x_start, extent.x_end, 2001)
+    return road
+
+
+def _rough(case: Case, road) -> bool:
+    """Whether the road is not flat on any track (at 2001 points over its range)."""
+    used = {v.road_lane for v in case.vehicles}
+    probe = np.linspace(road.x_start, road.x_end, 2001)
     per_lane = road.tracks_per_lane or road.n_tracks
     # the tracks of the lanes with wheels first: the others are built only if these are smooth
     tracks = sorted(range(road.n_tracks), key=lambda k: k // per_lane + 1 not in used)
-    rough = any(np.any(road.elevation(probe, k) != 0) for k in tracks)
-    return road, rough
+    return any(np.any(road.elevation(probe, k) != 0) for k in tracks)
 
 
 def _time_step(case: Case, params, bridge, vehicle_hz, max_speed, rough, warnings) -> float:
-    """The given Δt (warned about if coarse), or the rule of :mod:`vbi.timestep`; refused when
-    the Newmark scheme would be unstable (see :func:`vbi.timestep.stability_limit`)."""
+    """The given Δt (warned about if coarse), or the rule of :mod:`vbi.timestep` (``rough()``:
+    whether the road is not flat); refused when the Newmark scheme would be unstable (see
+    :func:`vbi.timestep.stability_limit`)."""
     doc = case.document
     if params.gamma < 0.5:
         raise doc.error(
@@ -467,7 +473,7 @@ def _time_step(case: Case, params, bridge, vehicle_hz, max_speed, rough, warning
             "at any time step; use gamma >= 0.5 (average-acceleration: gamma 0.5, beta 0.25)",
         )
     if case.solver.dt is None:
-        dt = choose_dt(vehicle_hz, bridge.modes(3).frequencies_hz, max_speed, rough)
+        dt = choose_dt(vehicle_hz, bridge.modes(3).frequencies_hz, max_speed, rough())
     else:
         dt = case.solver.dt
         warnings.extend(coarse_dt_warnings(dt, vehicle_hz))
@@ -532,17 +538,18 @@ def plan(case: Case, *, seed=None) -> Plan:
     n_wheels = sum(len(m.wheel_offset) for m in models)
     if case.solver.dt is not None:  # before the road is built
         _check_history(case, t_end, case.solver.dt, n_dof, len(sensors), n_wheels, bridge.ndof)
-    road, rough = _road(case, models, motions, t_end, length, seed)
+    road = _road(case, models, motions, t_end, length, seed)
     vehicle_hz = np.concatenate([np.asarray(m.frequencies_hz(), float) for m in models])
     max_speed = max(float(np.abs(mo.velocity(np.array([0.0, t_end]))).max()) for mo in motions)
     params = _newmark(case)
+    rough = lambda: _rough(case, road)  # noqa: E731 (only a rule-chosen dt needs it)
     dt = _time_step(case, params, bridge, vehicle_hz, max_speed, rough, warnings)
     _check_history(case, t_end, dt, n_dof, len(sensors), n_wheels, bridge.ndof)
     n_steps = max(1, math.ceil(t_end / dt - 1e-9))
     t = np.arange(n_steps + 1) * dt
     lo, hi = _wheel_range(models, motions, t[-1])
     if lo < road.x_start or hi > road.x_end:  # the last step passes t_end by up to dt
-        road, _ = _road(case, models, motions, t[-1], length, seed)
+        road = _road(case, models, motions, t[-1], length, seed)
     # a 2D vehicle and every left wheel run on track 0 of its road lane, right wheels on 1
     per_lane = road.tracks_per_lane or road.n_tracks
     tracks = [
