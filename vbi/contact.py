@@ -173,8 +173,11 @@ def contact_history(
     x, velocity, track, on, dofs, w, dw = _geometry(
         t, motions, wheel_offsets, wheel_tracks, bridge, wheel_lateral
     )
-    r = road.elevation(x.ravel(), track.ravel()).reshape(x.shape)
-    slope = road.slope(x.ravel(), track.ravel()).reshape(x.shape)
+    # wheel by wheel (each wheel's positions in order: faster interval searches), the same
+    # values point by point
+    xw, tw = np.ascontiguousarray(x.T).ravel(), np.ascontiguousarray(track.T).ravel()
+    r = np.ascontiguousarray(road.elevation(xw, tw).reshape(x.T.shape).T)
+    slope = np.ascontiguousarray(road.slope(xw, tw).reshape(x.T.shape).T)
     rate = slope * velocity
     if len(t) > 1:
         accel = np.gradient(rate, t, axis=0)

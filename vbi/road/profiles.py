@@ -218,6 +218,8 @@ class SplineProfile:
         self._r: PPoly = spline
         self._dr: PPoly = spline.derivative()
         self._F: PPoly = spline.antiderivative()
+        for pp in (self._r, self._dr, self._F):  # the knots, shared by the three: read-only
+            pp.x.flags.writeable = False
 
     def elevation(self, x: np.ndarray) -> np.ndarray:
         return _evaluate(self._r, x)
@@ -243,9 +245,9 @@ def _local(breaks: np.ndarray, x: np.ndarray, degree: int):
     import hashlib
 
     h = hashlib.blake2b(digest_size=16)
-    for a in (breaks, x):
-        h.update(str(a.shape).encode())
-        h.update(a.tobytes())
+    h.update(_knots_digest(breaks))
+    h.update(str(x.shape).encode())
+    h.update(x.tobytes())
     key = h.digest()
     hit = _LOCAL.get(key)
     if hit is not None and len(hit[1]) >= degree:
@@ -259,6 +261,28 @@ def _local(breaks: np.ndarray, x: np.ndarray, degree: int):
         del _LOCAL[next(iter(_LOCAL))]
     _LOCAL[key] = (i, powers)
     return i, powers
+
+
+def _knots_digest(breaks: np.ndarray) -> bytes:
+    """A digest of a knot grid: once per read-only grid (a spline's knots), by identity."""
+    import hashlib
+
+    hit = _KNOTS.get(id(breaks))
+    if hit is not None and hit[0] is breaks:
+        return hit[1]
+    h = hashlib.blake2b(digest_size=16)
+    h.update(str(breaks.shape).encode())
+    h.update(breaks.tobytes())
+    digest = h.digest()
+    if not breaks.flags.writeable:  # held, so that the identity is not reused
+        if len(_KNOTS) >= 16:
+            del _KNOTS[next(iter(_KNOTS))]
+        _KNOTS[id(breaks)] = (breaks, digest)
+    return digest
+
+
+#: Digests of the last read-only knot grids evaluated on, by identity (held).
+_KNOTS: dict = {}
 
 
 def _evaluate(pp, x) -> np.ndarray:
