@@ -442,12 +442,13 @@ class _RoadsPath:
         self.group = g = RoadGroup(systems, uni)
         self.work, self.factorizations = g.work, g.factorizations
         self.roads = [s.road_term() for s in systems]
-        # compiled where numba is installed: a dense bridge, Newmark (the shared geometry as
-        # one run's contact data)
+        # compiled where numba is installed, Newmark (the shared geometry as one run's contact
+        # data; a modal bridge's K̂⁻¹ = diag(1/K̂_ii) as a matrix: its products are small)
         self.kernel = None
-        if jit.enabled() and not g.blend and g.inverse is not None:
+        if jit.enabled() and not g.blend:
+            inverse = g.inverse if g.inverse is not None else np.diag(g.kinv)
             self.kernel = _Compiled(
-                systems[0], g.B, g.P_b, g.inverse,
+                systems[0], g.B, g.P_b, inverse,
                 tuple(a[None] for a in (g.RvT, g.const_v, g.ZgT, g.load_force)),
                 g.s_const[None], g.keep if g.any_force else None, g.eye_force, g.h, g.a1, g.a0,
                 uni,
