@@ -66,3 +66,17 @@ def fryba_deflection(
     limit = (np.sin(j * omega * t) - j * omega * t * np.cos(j * omega * t)) / (2 * j**4)
     term = np.where(resonant, limit, term)
     return -(w0 * shape * term).sum(axis=0)
+
+
+def assert_same_march(reference, other, tol=(1e-10, 1e-10, 1e-8), force_tol=1e-10) -> None:
+    """Two marches of one system equal up to round-off: contact forces within ``force_tol``
+    and q, q̇, q̈ within ``tol`` of each quantity's largest value, and the same steps with a
+    wheel in flight (force exactly 0)."""
+    scale = np.abs(reference.contact_force).max()
+    np.testing.assert_allclose(
+        other.contact_force, reference.contact_force, rtol=0, atol=force_tol * scale
+    )
+    np.testing.assert_array_equal(other.contact_force == 0.0, reference.contact_force == 0.0)
+    for j, t in enumerate(tol):
+        scale = np.abs(reference.state[:, j]).max()
+        np.testing.assert_allclose(other.state[:, j], reference.state[:, j], rtol=0, atol=t * scale)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from crossing import SS25, make_case
+from crossing import SS25, assert_same_march, make_case
 from scipy.linalg import lapack
 
 from vbi import jit
@@ -86,19 +86,6 @@ def _marches(system, **options):
     return out["0"], out["1"]
 
 
-def _same(reference, compiled) -> None:
-    scale = np.abs(reference.contact_force).max()
-    np.testing.assert_allclose(
-        compiled.contact_force, reference.contact_force, rtol=0, atol=FORCE_TOL * scale
-    )
-    np.testing.assert_array_equal(compiled.contact_force == 0.0, reference.contact_force == 0.0)
-    for j, tol in enumerate(TOL):
-        scale = np.abs(reference.state[:, j]).max()
-        np.testing.assert_allclose(
-            compiled.state[:, j], reference.state[:, j], rtol=0, atol=tol * scale
-        )
-
-
 @pytest.mark.parametrize("newmark", ["average-acceleration", "generalized-alpha"])
 def test_a_jumping_quarter_car_on_a_banded_beam_lifts_off_the_same_way(newmark):
     prep = prepare(
@@ -118,7 +105,7 @@ def test_a_jumping_quarter_car_on_a_banded_beam_lifts_off_the_same_way(newmark):
     assert compiled.solves == numpy_path.solves
     airborne = compiled.contact_force[:, 0] == 0.0
     assert airborne.sum() > 10 and not airborne[-1]  # it flew, and landed
-    _same(numpy_path, compiled)
+    assert_same_march(numpy_path, compiled, TOL, FORCE_TOL)
 
 
 def test_a_truck_and_a_moving_force_on_a_banded_beam_agree():
@@ -142,7 +129,7 @@ def test_a_truck_and_a_moving_force_on_a_banded_beam_agree():
     )
     numpy_path, compiled = _marches(prep.system, contact="bilateral")
     assert (compiled.contact_force[:, -1] == 1.0e5).all()  # the moving force is its load
-    _same(numpy_path, compiled)
+    assert_same_march(numpy_path, compiled, TOL, FORCE_TOL)
     again = march(prep.system, "lagrange", contact="bilateral")  # VBI_JIT as set outside
     same_path = compiled if jit.wanted(prep.system.n_steps * prep.system.nb) else numpy_path
     np.testing.assert_array_equal(again.state, same_path.state)  # bit for bit, every time

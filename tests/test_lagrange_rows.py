@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from crossing import SS25, make_case
+from crossing import SS25, assert_same_march, make_case
 
 from vbi.coupling import blas_pools, march
 from vbi.coupling.lagrange import LagrangeMethod
@@ -39,19 +39,6 @@ def _both(system, **options):
     return out["gathers"], out["rows"]
 
 
-def _same(reference, rows) -> None:
-    scale = np.abs(reference.contact_force).max()
-    np.testing.assert_allclose(
-        rows.contact_force, reference.contact_force, rtol=0, atol=1e-10 * scale
-    )
-    np.testing.assert_array_equal(rows.contact_force == 0.0, reference.contact_force == 0.0)
-    for j, tol in enumerate(TOL):
-        scale = np.abs(reference.state[:, j]).max()
-        np.testing.assert_allclose(
-            rows.state[:, j], reference.state[:, j], rtol=0, atol=tol * scale
-        )
-
-
 @pytest.mark.parametrize("bridge", [DAMPED, MODAL], ids=["dense beam", "modal"])
 @pytest.mark.parametrize("newmark", ["average-acceleration", "generalized-alpha"])
 def test_a_jumping_quarter_car_lifts_off_the_same_way_with_both_kernels(bridge, newmark):
@@ -67,7 +54,7 @@ def test_a_jumping_quarter_car_lifts_off_the_same_way_with_both_kernels(bridge, 
     gathers, rows = _both(prep.system, chunk=100)  # chunks that split the 64-step blocks
     airborne = rows.contact_force[:, 0] == 0.0
     assert airborne.sum() > 10 and not airborne[-1]  # it flew, and landed
-    _same(gathers, rows)
+    assert_same_march(gathers, rows, TOL)
     assert rows.stats["bridge_solver"] == ("diagonal" if bridge is MODAL else "dense")
 
 
@@ -91,7 +78,7 @@ def test_a_truck_and_a_moving_force_on_a_modal_bridge_agree_with_both_kernels():
     )
     gathers, rows = _both(prep.system, contact="bilateral")
     assert (rows.contact_force[:, -1] == 1.0e5).all()  # the moving force is its load
-    _same(gathers, rows)
+    assert_same_march(gathers, rows, TOL)
 
 
 @pytest.mark.parametrize("newmark", ["average-acceleration", "generalized-alpha"])

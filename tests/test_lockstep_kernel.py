@@ -11,9 +11,8 @@ inside a chunk, a moving force beside a truck; and each must equal its solo marc
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from crossing import SS25, make_case
+from crossing import SS25, assert_same_march, make_case
 
 from vbi.coupling import lockstep_kernel, march
 from vbi.coupling.lockstep import march_lockstep
@@ -45,17 +44,6 @@ def _both(systems, **options):
             out[mode] = march_lockstep(systems, **options)
     assert stops, "the compiled path was not taken"
     return out["0"], out["1"], stops
-
-
-def _same(reference, other, tol=TOL, force_tol=1e-10) -> None:
-    scale = np.abs(reference.contact_force).max()
-    np.testing.assert_allclose(
-        other.contact_force, reference.contact_force, rtol=0, atol=force_tol * scale
-    )
-    np.testing.assert_array_equal(other.contact_force == 0.0, reference.contact_force == 0.0)
-    for j, t in enumerate(tol):
-        scale = np.abs(reference.state[:, j]).max()
-        np.testing.assert_allclose(other.state[:, j], reference.state[:, j], rtol=0, atol=t * scale)
 
 
 def test_jumping_quarter_cars_of_their_own_lift_off_and_land_the_same_way():
@@ -91,8 +79,8 @@ def test_jumping_quarter_cars_of_their_own_lift_off_and_land_the_same_way():
     for s, a, b in zip(systems, numpy_path, compiled, strict=True):
         airborne = b.contact_force[:, 0] == 0.0
         flights += airborne.sum() > 5 and not airborne[-1]  # flew, and landed
-        _same(a, b)
-        _same(march(s, "lagrange"), b)  # and each is its solo march
+        assert_same_march(a, b, TOL)
+        assert_same_march(march(s, "lagrange"), b, TOL)  # and each is its solo march
     assert flights >= 3
 
 
@@ -122,5 +110,5 @@ def test_a_truck_and_a_moving_force_with_their_own_roads_agree():
     assert not any(stops)  # bilateral: every chunk in one call
     for s, a, b in zip(systems, numpy_path, compiled, strict=True):
         assert (b.contact_force[:, -1] == 1.0e5).all()  # the moving force is its load
-        _same(a, b)
-        _same(march(s, "lagrange", contact="bilateral"), b)
+        assert_same_march(a, b, TOL)
+        assert_same_march(march(s, "lagrange", contact="bilateral"), b, TOL)
