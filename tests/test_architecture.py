@@ -4,8 +4,8 @@ Layers, bottom to top (a module may import its own layer and the layers the rule
 
 - base: ``vbi`` (the package's lazy front door), ``vbi.errors``, the resource limits
   ``vbi.limits``, the plain shared rules ``vbi.beam_rules`` and ``vbi.measured`` (numpy only)
-  the table of output quantities ``vbi.quantities`` and the compiled-kernel switch
-  ``vbi.jit`` (numba, optional, imported where a kernel runs);
+  the table of output quantities ``vbi.quantities``, the compiled-kernel switch ``vbi.jit``
+  (numba, optional, imported where a kernel runs) and the per-model memo ``vbi.memo``;
 - input: ``vbi.spec``, ``vbi.config``, ``vbi.input``, ``vbi.case`` (pydantic and ruamel live
   here only);
 - models: ``vbi.bridge``, ``vbi.vehicle``, ``vbi.road``, ``vbi.contact``, ``vbi.integrate``,
@@ -43,6 +43,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "vbi.quantities",
         "vbi.distributions",
         "vbi.jit",
+        "vbi.memo",
     ),
     "input": ("vbi.spec", "vbi.config", "vbi.input", "vbi.case"),
     "models": (

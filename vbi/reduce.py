@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from vbi.bridge.protocol import recovery_of
+from vbi.memo import ByModel, read_only
 from vbi.quantities import QUANTITIES, SensorQuantity, dof_unit, static_key
 from vbi.results import (
     Envelope,
@@ -202,27 +203,18 @@ def sensor_operators(bridge, points: np.ndarray, quantities, skip=()) -> SensorO
 _OPERATORS: dict = {}
 
 
-def export_mesh(bridge):
-    """``bridge.export_mesh()``, once per bridge model of a process (models are immutable;
-    its arrays are read-only and shared by the results of the runs on it)."""
-    hit = _MESHES.get(id(bridge))
-    if hit is None or hit[0] is not bridge:
-        mesh = bridge.export_mesh()
-        arrays = [mesh.points, *(c for _, c in mesh.cells)]
-        if sp.issparse(mesh.deflection):
-            d = mesh.deflection
-            arrays += [getattr(d, k) for k in ("data", "indices", "indptr") if hasattr(d, k)]
-        for a in arrays:
-            if isinstance(a, np.ndarray):
-                a.flags.writeable = False
-        if len(_MESHES) >= 8:
-            del _MESHES[next(iter(_MESHES))]
-        hit = _MESHES[id(bridge)] = (bridge, mesh)
-    return hit[1]
+def _read_only_mesh(bridge):
+    mesh = bridge.export_mesh()
+    read_only(mesh.points, *(c for _, c in mesh.cells))
+    if sp.issparse(mesh.deflection):
+        d = mesh.deflection
+        read_only(*(getattr(d, k) for k in ("data", "indices", "indptr") if hasattr(d, k)))
+    return mesh
 
 
-#: The export meshes of the last bridge models reduced, by the model's identity (held).
-_MESHES: dict = {}
+#: ``bridge.export_mesh()``, once per bridge model of a process (models are immutable; its
+#: arrays are read-only and shared by the results of the runs on it).
+export_mesh = ByModel(_read_only_mesh)
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ import scipy.sparse as sp
 
 from vbi.contact import ContactHistory
 from vbi.integrate import NewmarkCoefficients
+from vbi.memo import ByModel, read_only
 
 __all__ = ["CoupledSystem", "assemble_system"]
 
@@ -195,25 +196,17 @@ def assemble_system(
 _BLOCKS: dict = {}
 
 
-def _bridge_blocks(bridge) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
-    """M, C, K of ``bridge`` as CSC matrices, the same objects (read-only) for every system
-    of one bridge model: runs with their own vehicles (traffic events) share them, and
-    what is built of them alone (:func:`vbi.coupling.effective.effective_matrices`)."""
-    hit = _BRIDGE_BLOCKS.get(id(bridge))
-    if hit is None or hit[0] is not bridge:
-        mats = tuple(sp.csc_matrix(m) for m in (bridge.M, bridge.C, bridge.K))
-        for m in mats:
-            for part in (m.data, m.indices, m.indptr):
-                part.flags.writeable = False
-        if len(_BRIDGE_BLOCKS) >= 8:
-            del _BRIDGE_BLOCKS[next(iter(_BRIDGE_BLOCKS))]
-        hit = _BRIDGE_BLOCKS[id(bridge)] = (bridge, mats)
-    return hit[1]
+def _csc_blocks(bridge) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
+    mats = tuple(sp.csc_matrix(m) for m in (bridge.M, bridge.C, bridge.K))
+    for m in mats:
+        read_only(m.data, m.indices, m.indptr)
+    return mats
 
 
-#: The CSC blocks of the last bridge models assembled, by the model's identity (held, so
-#: that the identity is not reused).
-_BRIDGE_BLOCKS: dict = {}
+#: M, C, K of a bridge model as CSC matrices, the same objects (read-only) for every system
+#: of one bridge model: runs with their own vehicles (traffic events) share them, and what is
+#: built of them alone (:func:`vbi.coupling.effective.effective_matrices`).
+_bridge_blocks = ByModel(_csc_blocks)
 
 
 def _constant_blocks(bridge, vehicles: Sequence, gravity: float) -> dict:
