@@ -21,6 +21,7 @@ from scipy.linalg import lapack
 from vbi import jit
 from vbi.bridge.solvers import BandedBridgeSolver, banded_inverse, to_banded_upper
 from vbi.coupling import march
+from vbi.errors import InputError
 from vbi.prepare import prepare
 
 pytest.importorskip("numba")
@@ -144,6 +145,9 @@ def test_the_path_depends_on_the_case_and_the_setting_only(monkeypatch):
     assert not jit.wanted(jit.WORK / 2) and jit.wanted(jit.WORK)
     monkeypatch.setenv("VBI_JIT", "auto")
     assert not jit.wanted(jit.WORK / 2) and jit.wanted(jit.WORK)
+    monkeypatch.setenv("VBI_JIT", "maybe")
+    with pytest.raises(InputError, match=r"VBI_JIT.*expected 0 \(never\), 1 \(always\) or auto"):
+        jit.wanted(0)
 
 
 def test_the_banded_solver_makes_its_inverse_by_either_path():

@@ -36,12 +36,26 @@ def available() -> bool:
 
 
 def _mode() -> str:
-    value = os.environ.get("VBI_JIT", "auto").strip().lower()
+    """``VBI_JIT``: "off", "on" or "auto" (unset or empty).
+
+    Raises
+    ------
+    InputError
+        The variable is set to anything else.
+    """
+    raw = os.environ.get("VBI_JIT", "")
+    value = raw.strip().lower()
     if value in {"0", "false", "no", "off"}:
         return "off"
     if value in {"1", "true", "yes", "on"}:
         return "on"
-    return "auto"
+    if value in {"", "auto"}:
+        return "auto"
+    from vbi.errors import InputError, Problem
+
+    raise InputError(
+        Problem("VBI_JIT", (), f"expected 0 (never), 1 (always) or auto, got {raw[:40]!r}")
+    )
 
 
 def enabled() -> bool:
