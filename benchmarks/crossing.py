@@ -11,8 +11,9 @@ Targets (issue #15 and #13, this 2-core machine, one run; every line prints the 
 
 * the 5-axle planar articulated truck over ss-25m (40 elements) at 25 m/s from 10 m before the
   bridge, dt = 1 ms (~1,890 steps), Lagrange coupling: the first march in a fresh process
-  (a subprocess: imports done, system prepared, nothing marched yet) <= 25 us per step and
-  within 1.3x of a repeated march in that process;
+  (a subprocess set up as a ``vbi`` process, BLAS single-threaded from the start: imports
+  done, system prepared, nothing marched yet) <= 25 us per step and within 1.3x of a
+  repeated march in that process;
 * the Lagrange crossing <= 2x the same bridge under the truck's static axle loads as moving
   forces (both warm, same process);
 * the same crossing on 1,000 and 2,000 elements: <= 60 and <= 120 us per step (both paths
@@ -140,6 +141,8 @@ def moving_forces_of(vehicle: str) -> dict:
 _COLD = """
 import json, sys, time
 sys.path[:0] = [{vbi_root!r}, {here!r}]  # the parent's vbi, whatever the working directory
+from vbi.cli import single_threaded_blas
+single_threaded_blas()  # a vbi process: its BLAS loads single-threaded (as vbi run's)
 from crossing import case
 from vbi.coupling import march
 from vbi.simulate import prepare

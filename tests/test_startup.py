@@ -164,10 +164,35 @@ def test_run_uses_one_blas_thread(quiet_run):
 
 
 def test_blas_threads_set_by_the_user_are_kept(case_dir):
-    after = "import os\nprint(os.environ['OPENBLAS_NUM_THREADS'], os.environ['MKL_NUM_THREADS'])"
+    after = (
+        "import os\nprint(os.environ['OPENBLAS_NUM_THREADS'], os.environ['MKL_NUM_THREADS'],"
+        " os.environ.get('VBI_BLAS_PINNED', '-'))"
+    )
     result = _run_cli(["list", "bridges"], case_dir, env={"OPENBLAS_NUM_THREADS": "2"}, after=after)
     assert result["status"] == 0
-    assert result["after"].split() == ["2", "1"]
+    assert result["after"].split() == ["2", "1", "-"]  # not pinned: the march limits BLAS
+    single = _run_cli(["list", "bridges"], case_dir, after=after)
+    assert single["after"].split() == ["1", "1", "1"]  # pinned: the march skips its limit
+
+
+def test_a_pinned_process_marches_without_looking_for_its_blas_pools(monkeypatch):
+    import numpy as np
+    from crossing import make_case
+
+    import vbi.coupling as coupling
+    from vbi.prepare import prepare
+
+    system = prepare(make_case(vehicles=[{"model": "2-axle-rigid", "speed": 20.0, "start": -5.0}]))
+    limited = coupling.march(system.system, "lagrange")
+
+    def forbidden():
+        raise AssertionError("blas_pools called in a pinned process")
+
+    monkeypatch.setenv("VBI_BLAS_PINNED", "1")
+    monkeypatch.setattr(coupling, "blas_pools", forbidden)
+    pinned = coupling.march(system.system, "lagrange")
+    scale = np.abs(limited.contact_force).max()
+    np.testing.assert_allclose(pinned.contact_force, limited.contact_force, atol=1e-10 * scale)
 
 
 def test_run_with_output_imports_only_the_hdf5_writer_more(case_dir):

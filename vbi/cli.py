@@ -41,6 +41,9 @@ COMMANDS: tuple[str, ...] = (
 
 #: The BLAS thread count of a ``vbi`` process, unless the environment sets its own.
 BLAS_THREADS: dict[str, str] = {"OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: Set to "1" by :func:`single_threaded_blas` when the BLAS of this process (and of the workers
+#: it starts) loads single-threaded: :func:`vbi.coupling.march` then skips its thread limit.
+BLAS_PINNED = "VBI_BLAS_PINNED"
 
 
 def single_threaded_blas() -> None:
@@ -56,6 +59,8 @@ def single_threaded_blas() -> None:
         return
     for name, value in BLAS_THREADS.items():
         os.environ.setdefault(name, value)
+    if all(os.environ[name] == "1" for name in BLAS_THREADS):
+        os.environ[BLAS_PINNED] = "1"  # the march need not limit the pools (workers inherit it)
 
 
 #: NumPy's submodules that no command uses. SciPy's bundled array-API layer reads every

@@ -19,6 +19,8 @@ needs to change.
 
 from __future__ import annotations
 
+import contextlib
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -159,9 +161,18 @@ def march(
         A numerical failure (a singular or indefinite matrix; :class:`CouplingDidNotConverge`).
     """
     impl = _method(method)(system, progress=progress, **options)
-    # The per-step work is small matrix products: BLAS threads only contend for them.
-    with blas_pools().limit(limits=1):
+    # The per-step work is small matrix products: BLAS threads only contend for them. A vbi
+    # process whose BLAS loaded single-threaded (the ``vbi`` command, its workers) needs no
+    # limit, nor the 5-7 ms of finding its pools.
+    limit = contextlib.nullcontext() if _blas_pinned() else blas_pools().limit(limits=1)
+    with limit:
         try:
             return impl.run(on_chunk, chunk)
         except np.linalg.LinAlgError as exc:
             raise MarchFailed(f"coupling {method!r} failed numerically: {exc}") from exc
+
+
+def _blas_pinned() -> bool:
+    """Whether this process's BLAS loaded single-threaded (``VBI_BLAS_PINNED=1``, set by
+    :func:`vbi.cli.single_threaded_blas` before numpy was first imported)."""
+    return os.environ.get("VBI_BLAS_PINNED") == "1"
