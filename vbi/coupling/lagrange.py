@@ -32,6 +32,9 @@ step's forces at their previous positions, times r = αf/(1 − αf), are a know
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -61,6 +64,34 @@ _FOLD_H = 64
 #: :mod:`vbi.coupling.banded_step` where numba is installed; wider bands (decks), whose
 #: lanes would carry 2 kd coupling columns a DOF, keep LAPACK's solves.
 _LANES_BAND = 8
+
+
+@dataclass(frozen=True)
+class _StepOperators:
+    """What both Lagrange kernels (:func:`_march_rows`, :func:`_march_loop`) march with:
+    the contact history ``c`` and the bridge ``solver``; the constant operators of
+    :func:`~vbi.coupling.effective.lagrange_operators` (``R``, ``const``, ``P_b``, ``HG``,
+    ``update``, ``s_const``, ``Zg``); the road terms ``e`` (n_t, n_w); the wheels' rows
+    ``bw`` = N + ρ ẋ N' and ``rw`` = ρ N (n_t, n_w, width); ``forces`` = (force, keep,
+    eye_force, load_force) of the moving-force wheels; ``free`` (the wheels that may leave
+    the road; None for bilateral contact) and ``prior`` ((r, r [K̂_v⁻¹ Gᵀ; −G K̂_v⁻¹ Gᵀ]) of a
+    generalised-α scheme, else None)."""
+
+    c: Any
+    solver: Any
+    R: np.ndarray
+    const: np.ndarray
+    e: np.ndarray
+    P_b: Any
+    HG: np.ndarray
+    update: np.ndarray
+    bw: np.ndarray
+    rw: np.ndarray
+    s_const: np.ndarray
+    Zg: np.ndarray
+    forces: tuple
+    free: np.ndarray | None
+    prior: tuple | None
 
 
 def _march_forces(
@@ -192,34 +223,15 @@ def _previous_forces(pred, k, j, lam, c, solver, response, prior) -> None:
         pred[:nb] -= prior[0] * (solver.inverse @ _nodal(c, k - 1, lam, nb))
 
 
-def _march_loop(
-    window,
-    c,
-    solver,
-    R,
-    const,
-    e,
-    P_b,
-    HG,
-    update,
-    bw,
-    rw,
-    s_const,
-    Zg,
-    forces,
-    step_done,
-    free=None,
-    prior=None,
-    size=_CHUNK,
-) -> None:
+def _march_loop(window, op: _StepOperators, step_done, size: int = _CHUNK) -> None:
     """The time loop: one prediction, gathers at the wheels' DOFs, small products.
 
     Per step: q̄ and the vehicle rows from one product over the state row [q, q̇, q̈] (the
     bridge part from a banded solve for large bridges; where :func:`vbi.jit.wanted` says so,
     the bridge's work over all its DOFs is compiled, :mod:`vbi.coupling.banded_step`, and a
-    chunk in bilateral contact is marched by one compiled call); the right-hand side of the contact
-    system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is folded into
-    its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
+    chunk in bilateral contact is marched by one compiled call); the right-hand side of the
+    contact system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is
+    folded into its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
     its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a third of a banded
     solve's time, or by one more banded solve of N_kᵀλ above ``INVERSE_LIMIT``); the new
     velocity and acceleration from one (2 × 4) product over the contiguous rows
@@ -239,6 +251,9 @@ def _march_loop(
     The steps go through ``window`` (:class:`~vbi.coupling.stream.Window`) chunk by chunk: in
     a chunk lo … hi − 1, row j of ``state`` and ``lam_hist`` is step lo + j − 1.
     """
+    c, solver, R, const, e, P_b, HG = op.c, op.solver, op.R, op.const, op.e, op.P_b, op.HG
+    update, bw, rw, s_const, Zg = op.update, op.bw, op.rw, op.s_const, op.Zg
+    forces, free, prior = op.forces, op.free, op.prior
     blend = prior[0] if prior is not None else 0.0
     n_t, n_w = c.w.shape[:2]
     unilateral = free is not None and bool(free.any())
@@ -470,25 +485,7 @@ def _contact_rows(c, lo: int, hi: int, bw, rw, e, forces, N: int, work=None) -> 
     return C
 
 
-def _march_rows(
-    window,
-    c,
-    solver,
-    R,
-    const,
-    e,
-    HG,
-    update,
-    bw,
-    rw,
-    s_const,
-    Zg,
-    forces,
-    step_done,
-    free=None,
-    prior=None,
-    size=_CHUNK,
-) -> None:
+def _march_rows(window, op: _StepOperators, step_done, size: int = _CHUNK) -> None:
     """The time loop of a bridge with a held K̂_b⁻¹ (dense, diagonal): six small products a
     step (five on a small bridge, a modal one: h comes out of the first), every one a method
     call on contiguous arrays (no temporaries, no fancy indexing).
@@ -506,6 +503,9 @@ def _march_rows(
     step's forces to q̄ and V before λ (two more products); unilateral contact is handled as in
     :func:`_march_loop`.
     """
+    c, solver, R, const, e, HG = op.c, op.solver, op.R, op.const, op.e, op.HG
+    update, bw, rw, s_const, Zg = op.update, op.bw, op.rw, op.s_const, op.Zg
+    forces, free, prior = op.forces, op.free, op.prior
     blend = prior[0] if prior is not None else 0.0
     n_t, n_w = c.w.shape[:2]
     unilateral = free is not None and bool(free.any())
@@ -653,47 +653,25 @@ class LagrangeMethod(CouplingMethod):
             (system.kind != CoupledSystem.FORCE) if self.opts["contact"] == "unilateral" else None
         )
         prior = (ops.blend, ops.prior) if ops.blend else None
-        forces = (ops.force, ops.keep, ops.eye_force, ops.load_force)
-        if solver.predicts_by_inverse and self.kernel == "rows":
-            _march_rows(
-                window,
-                c,
-                solver,
-                ops.R,
-                ops.const,
-                e,
-                ops.HG,
-                ops.effective.update,
-                bw,
-                rw,
-                ops.s_const,
-                ops.Zg,
-                forces,
-                self.step_done if self.progress is not None else None,
-                free=free,
-                prior=prior,
-                size=self.chunk,
-            )
-            return
-        _march_loop(
-            window,
-            c,
-            solver,
-            ops.R,
-            ops.const,
-            e,
-            ops.P_b,
-            ops.HG,
-            ops.effective.update,
-            bw,
-            rw,
-            ops.s_const,
-            ops.Zg,
-            (ops.force, ops.keep, ops.eye_force, ops.load_force),
-            self.step_done,
-            free=(system.kind != CoupledSystem.FORCE)
-            if self.opts["contact"] == "unilateral"
-            else None,
-            prior=(ops.blend, ops.prior) if ops.blend else None,
-            size=self.chunk,
+        step_ops = _StepOperators(
+            c=c,
+            solver=solver,
+            R=ops.R,
+            const=ops.const,
+            e=e,
+            P_b=ops.P_b,
+            HG=ops.HG,
+            update=ops.effective.update,
+            bw=bw,
+            rw=rw,
+            s_const=ops.s_const,
+            Zg=ops.Zg,
+            forces=(ops.force, ops.keep, ops.eye_force, ops.load_force),
+            free=free,
+            prior=prior,
         )
+        if solver.predicts_by_inverse and self.kernel == "rows":
+            progress = self.step_done if self.progress is not None else None
+            _march_rows(window, step_ops, progress, self.chunk)
+        else:
+            _march_loop(window, step_ops, self.step_done, self.chunk)
