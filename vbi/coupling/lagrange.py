@@ -231,9 +231,10 @@ def _march_loop(window, op: _StepOperators, step_done, size: int = _CHUNK) -> No
     the bridge's work over all its DOFs is compiled, :mod:`vbi.coupling.banded_step`, and a
     chunk in bilateral contact is marched by one compiled call); the right-hand side of the
     contact system from q̄ and the state at the wheels' DOFs (h = −a1 q − a4 q̇ − a5 q̈ is
-    folded into its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a banded bridge
-    its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a third of a banded
-    solve's time, or by one more banded solve of N_kᵀλ above ``INVERSE_LIMIT``); the new
+    folded into its coefficients); λ = S_k⁻¹ rhs; q₁ = q̄ − [K̂_b⁻¹N_kᵀ; −K̂_v⁻¹Gᵀ] λ (for a
+    banded bridge its bridge part from the rows of the held K̂_b⁻¹ at the wheels' DOFs, a
+    third of a banded solve's time, or by one more banded solve of N_kᵀλ above
+    ``INVERSE_LIMIT``); the new
     velocity and acceleration from one (2 × 4) product over the contiguous rows
     [q₀, q̇₀, q̈₀, q₁]. (A bridge with a held K̂_b⁻¹ and no banded factor marches in
     :func:`_march_rows` instead, unless ``LagrangeMethod.kernel`` says "gathers".)
@@ -277,10 +278,7 @@ def _march_loop(window, op: _StepOperators, step_done, size: int = _CHUNK) -> No
     rhs = np.empty(n_w)
     fast = False
     if not dense:
-        P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
-        solve = solver.solve
         mZg = -Zg
-        response_b = np.empty(nb)
         R_v = np.ascontiguousarray(R[nb:])  # the vehicles' rows (the bridge's are solved)
         pred_v = pred[nb:]
         fast = (
@@ -305,6 +303,10 @@ def _march_loop(window, op: _StepOperators, step_done, size: int = _CHUNK) -> No
             held_c = held if held is not None else np.zeros((0, 0))
             keep_s = np.ascontiguousarray(np.broadcast_to(keep, (n_w, n_w)), dtype=float)
             eye_s = np.ascontiguousarray(forces[2], dtype=float)
+        else:  # LAPACK's solves
+            P_cat = sp.hstack(P_b, format="csr")  # [P0 P1 P2] on the bridge's (u, u̇, ü)
+            solve = solver.solve
+            response_b = np.empty(nb)
     size = max(1, min(size, max(8, min(_CHUNK, _CHUNK_ENTRIES // (n * n_w)))))
     for lo, hi, state, lam_hist in window.chunks(size):
         rows = state.reshape(-1, n)  # (3 (hi − lo + 1), n): q, q̇, q̈ of step lo − 1, of lo, ...
